@@ -1,0 +1,42 @@
+# cgfem — set-up, tests and runs. `make help` lists the targets.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+CGFEM  := $(VENV)/bin/cgfem
+STAMP  := $(VENV)/.installed
+CONFIG ?= configs/paper_shear.yaml
+
+.PHONY: help install test verify run smoke bench clean-numba clean
+
+help:  ## list targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv and install cgfem with pinned dependencies
+
+test: $(STAMP)  ## fast test suite (CI)
+	$(PY) -m pytest -q
+
+verify: $(STAMP)  ## everything, including the slow verification runs
+	$(PY) -m pytest -q -m ''
+
+run: $(STAMP)  ## run the default paper config (CONFIG=...)
+	$(CGFEM) run $(CONFIG) --overwrite
+
+smoke: $(STAMP)  ## coarse 2-day protocol, seconds
+	$(CGFEM) run configs/smoke.yaml --overwrite
+
+bench: $(STAMP)  ## kernel and Newton benchmarks
+	$(PY) benchmarks/kernels.py
+	$(PY) benchmarks/newton.py
+
+clean-numba:  ## drop numba's on-disk cache
+	find cgfem -name '__pycache__' -type d -prune -exec rm -rf {} +
+
+clean: clean-numba  ## remove the venv too
+	rm -rf $(VENV)
