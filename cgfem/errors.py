@@ -1,0 +1,41 @@
+"""Typed errors; the CLI maps them to one-line messages and exit codes (2 bad input, 3 numerical)."""
+
+
+class CgfemError(Exception):
+    """Base class of every error cgfem raises on purpose."""
+
+    exit_code = 1
+
+
+class ConfigError(CgfemError):
+    """One or more config problems; each message is one line naming the dotted key."""
+
+    exit_code = 2
+
+    def __init__(self, messages):
+        if isinstance(messages, str):
+            messages = [messages]
+        self.messages = list(messages)
+        super().__init__("\n".join(self.messages))
+
+
+class InputError(CgfemError):
+    """Bad arguments, missing or corrupt files."""
+
+    exit_code = 2
+
+
+class NumericalError(CgfemError):
+    """No convergence, no steady state or pore collapse; `reason` says what failed physically."""
+
+    exit_code = 3
+
+    def __init__(self, reason, day=None, step=None):
+        self.reason, self.day, self.step = reason, day, step
+        where = []
+        if day is not None:
+            where.append(f"day {day}")
+        if step is not None:
+            where.append(str(step))
+        prefix = f"{', '.join(where)}: " if where else ""
+        super().__init__(prefix + reason)

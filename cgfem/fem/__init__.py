@@ -1,0 +1,1 @@
+"""Finite-element layer: element kernels, dof maps and the fixed sparse pattern, bases."""

@@ -1,0 +1,105 @@
+"""Residual and tangent of the specimen for one constraint set (u-p mixture or drained solid).
+
+`assemble` evaluates, once per call and in this order: F at the quadrature points, the solid-matrix
+stress and tangent (constitutive kernels), the permeability, the element kernels, the supply-face
+flux, then scatters into the fixed CSR pattern of the DofMap. No Python loop over elements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from cgfem.constitutive import kernels as ck
+from cgfem.constitutive.permeability import permeability
+from cgfem.fem import kernels as fk
+
+
+@dataclass
+class GrowthState:
+    """Per-element constituent maps and solid content (all relative to the day-0 mesh).
+
+    Hp, Hc : (nel,3,3) with F_e^p = F Hp, F_e^c = F Hc
+    phi_s_ref : (nel,) solid volume per reference volume (day 0: 1 - water fraction)
+    """
+
+    Hp: np.ndarray
+    Hc: np.ndarray
+    phi_s_ref: np.ndarray
+
+    @classmethod
+    def day0(cls, nel: int, F0c: np.ndarray, phi_s0: float) -> "GrowthState":
+        return cls(np.tile(np.eye(3), (nel, 1, 1)), np.tile(np.asarray(F0c, float), (nel, 1, 1)),
+                   np.full(nel, float(phi_s0)))
+
+
+@dataclass
+class Evaluation:
+    """What one assembly produced (free-dof residual, CSR tangent, kinematic diagnostics)."""
+
+    R: np.ndarray
+    K: sp.csr_matrix | None
+    J: np.ndarray           # (nel, nqp)
+    min_J: float
+    min_pore: float         # min over qps of J / phi_s_ref (pore collapse at <= 1)
+    worst_element: int
+    ok: bool
+
+
+class Assembler:
+    def __init__(self, model, params):
+        self.model = model
+        self.params = params
+        nel, nqp = model.bases.dV.shape
+        self._status = np.zeros((nel, nqp), dtype=np.int8)
+        self._pstatus = np.zeros((nel, nqp), dtype=np.int8)
+        self._k = np.empty((nel, nqp))
+        self._dk = np.empty((nel, nqp))
+
+    def assemble(self, x, dm, gs: GrowthState, *, steady: bool, velocity: float = 0.0,
+                 Jn=None, dt: float = 1.0, current_area: bool = True, with_tangent: bool = True,
+                 ) -> Evaluation:
+        """x: full dof vector (global displacement components). velocity: inflow, mm/s."""
+        m, prm, b = self.model, self.params, self.model.bases
+        u, p = m.split(x)
+        ue = np.ascontiguousarray(u[m.tE])
+        pe = np.ascontiguousarray(p[m.tE])
+        F, P, A = m._F, m._P, m._A
+        fk.deformation_gradient(b.dN, ue, F)
+        J = np.linalg.det(F)
+        if with_tangent:
+            ck.solid_pk1_tangent(F, gs.Hp, gs.Hc, prm.alpha1, prm.alpha2, prm.mu, prm.fib_dir,
+                                 prm.fib_mod, P, A, self._status)
+        else:
+            ck.solid_pk1(F, gs.Hp, gs.Hc, prm.alpha1, prm.alpha2, prm.mu, prm.fib_dir,
+                         prm.fib_mod, P, self._status)
+        permeability(J, gs.phi_s_ref, prm.law, prm.k0_mm2_per_MPa_s, prm.M, prm.e0,
+                     self._k, self._dk, self._pstatus)
+        pore = J / gs.phi_s_ref[:, None]
+        worst = int(np.argmin(pore.min(axis=1)))
+        ok = bool(J.min() > 0.0 and pore.min() > 1.0)
+        if not ok:
+            return Evaluation(None, None, J, float(J.min()), float(pore.min()), worst, False)
+        c_mass, s = (0.0, 1.0) if steady else (1.0, float(dt))
+        if Jn is None:
+            Jn = J
+        fk.biphasic_elements(b.dN, b.Nq, b.dV, F, P, A, pe, self._k, self._dk, Jn, c_mass, s,
+                             m.Qel, m.rot_el, with_tangent, m._Ke, m._Re)
+        Rg = np.zeros(m.ndof)
+        fk.scatter_vector(m._Re, m.edofs, Rg)
+        use_faces = velocity != 0.0
+        if use_faces:
+            uf = np.ascontiguousarray(u[m.fquads])
+            fk.supply_flux_facets(m.fdN, m.fN, m.fdA, uf, s * velocity, current_area, m.Qf,
+                                  m.rot_f, m._Kf, m._Rf)
+            fk.scatter_vector(m._Rf, m.fdofs, Rg)
+        K = None
+        if with_tangent:
+            data = np.zeros(dm.nnz)
+            fk.scatter(m._Ke, dm.pos_e, data)
+            if use_faces:
+                fk.scatter(m._Kf, dm.pos_f, data)
+            K = sp.csr_matrix((data, dm.indices, dm.indptr), shape=(dm.nfree, dm.nfree))
+        return Evaluation(Rg[dm.free], K, J, float(J.min()), float(pore.min()), worst, True)

@@ -1,0 +1,231 @@
+"""The discretised specimen: bases, dof numbering, node rotations, constraint sets and assembly.
+
+Everything is total Lagrangian on the day-0 mesh, so shape gradients, weights, the element dof
+table and, per constraint set, the sparse pattern and the solver's symbolic analysis are computed
+once. Dofs are node-major, 4 per node: (u_x, u_y, u_z, p), with (u_x, u_y) replaced by (u_r, u_t)
+at nodes on the outer cylinder (node rotations), so the frictionless chamber wall is u_r = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from cgfem.fem import kernels as fk
+from cgfem.mesh import SpecimenMesh
+
+NDOF_NODE = 4
+
+
+@dataclass
+class Bases:
+    """Quadrature data on the reference mesh (8-point Gauss, and the element centroid)."""
+
+    dN: np.ndarray      # (nel, nqp, 8, 3) reference shape gradients
+    Nq: np.ndarray      # (nqp, 8) shape values
+    dV: np.ndarray      # (nel, nqp) quadrature weight x det(dX/dxi), mm^3
+    dNc: np.ndarray     # (nel, 1, 8, 3) gradients at the centroid
+    Nc: np.ndarray      # (1, 8)
+    vol: np.ndarray     # (nel,) reference element volume, mm^3
+
+
+def _skfem_bases(mesh: SpecimenMesh) -> Bases:
+    from skfem import Basis, ElementHex1
+
+    m = mesh.to_skfem()
+    # intorder=3 gives 2x2x2 Gauss points (the skfem default for Hex1 would be 64 points)
+    b = Basis(m, ElementHex1(), intorder=3)
+    bc = Basis(m, ElementHex1(), quadrature=(np.full((3, 1), 0.5), np.array([1.0])))
+
+    def grads(basis):
+        g = np.stack([basis.basis[a][0].grad for a in range(8)], axis=0)  # (8, 3, nel, nqp)
+        return np.ascontiguousarray(g.transpose(2, 3, 0, 1))
+
+    def values(basis):
+        return np.ascontiguousarray(np.stack([basis.basis[a][0].value[0] for a in range(8)], axis=1))
+
+    dV = np.ascontiguousarray(b.dx)
+    return Bases(grads(b), values(b), dV, grads(bc), values(bc), dV.sum(axis=1))
+
+
+def _face_quadrature(p: np.ndarray, quads: np.ndarray):
+    """2x2 Gauss on planar z-faces: in-plane gradients (nf,4,4,2), values (4,4), weights (nf,4)."""
+    g = 0.5 / np.sqrt(3.0)
+    pts = np.array([[0.5 - g, 0.5 - g], [0.5 + g, 0.5 - g], [0.5 + g, 0.5 + g], [0.5 - g, 0.5 + g]])
+    xi, eta = pts[:, 0], pts[:, 1]
+    N = np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), xi * eta, (1 - xi) * eta], axis=1)  # (4q, 4a)
+    dxi = np.stack([-(1 - eta), (1 - eta), eta, -eta], axis=1)
+    deta = np.stack([-(1 - xi), -xi, xi, (1 - xi)], axis=1)
+    X = p[0][quads], p[1][quads]  # (nf, 4) each
+    nf = quads.shape[0]
+    dN2 = np.empty((nf, 4, 4, 2))
+    dA = np.empty((nf, 4))
+    for q in range(4):
+        jac = np.empty((nf, 2, 2))
+        for c in range(2):
+            jac[:, c, 0] = X[c] @ dxi[q]
+            jac[:, c, 1] = X[c] @ deta[q]
+        det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+        inv = np.empty_like(jac)
+        inv[:, 0, 0], inv[:, 1, 1] = jac[:, 1, 1] / det, jac[:, 0, 0] / det
+        inv[:, 0, 1], inv[:, 1, 0] = -jac[:, 0, 1] / det, -jac[:, 1, 0] / det
+        loc = np.stack([dxi[q], deta[q]], axis=1)  # (4a, 2)
+        dN2[:, q] = np.einsum("ar,frc->fac", loc, inv)
+        dA[:, q] = det * 0.25
+    return np.ascontiguousarray(dN2), np.ascontiguousarray(N), np.ascontiguousarray(dA)
+
+
+def node_rotations(mesh: SpecimenMesh) -> tuple[np.ndarray, np.ndarray]:
+    """(nnodes,3,3) local->global bases (columns e_r, e_t, e_z on the rim, identity elsewhere)."""
+    Q = np.tile(np.eye(3), (mesh.nnodes, 1, 1))
+    rim = mesh.nodes("outer")
+    th = np.arctan2(mesh.p[1, rim], mesh.p[0, rim])
+    c, s = np.cos(th), np.sin(th)
+    Q[rim, 0, 0], Q[rim, 1, 0] = c, s
+    Q[rim, 0, 1], Q[rim, 1, 1] = -s, c
+    rotated = np.zeros(mesh.nnodes, dtype=bool)
+    rotated[rim] = True
+    return Q, rotated
+
+
+@dataclass
+class DofMap:
+    """Free dofs of one constraint set and the fixed CSR pattern of the free-free block."""
+
+    name: str
+    constrained: np.ndarray  # (ndof,) bool
+    free: np.ndarray         # (nfree,) indices
+    indptr: np.ndarray
+    indices: np.ndarray
+    pos_e: np.ndarray        # (nel,32,32) position in data or -1
+    pos_f: np.ndarray        # (nf,16,16)
+    solver: object = None
+    stats: dict = field(default_factory=lambda: {"factorizations": 0, "solves": 0})
+
+    @property
+    def nfree(self) -> int:
+        return self.free.size
+
+    @property
+    def nnz(self) -> int:
+        return self.indices.size
+
+
+class SpecimenModel:
+    """Mesh + quadrature + dof tables of the specimen; assembles residual and tangent."""
+
+    def __init__(self, mesh: SpecimenMesh, linear_solver: str = "auto"):
+        self.mesh = mesh
+        self.linear_solver = linear_solver
+        self.tE = mesh.t_skfem.T.copy()                       # (nel, 8) in skfem local order
+        self.bases = _skfem_bases(mesh)
+        self.nnodes, self.nel = mesh.nnodes, mesh.nel
+        self.ndof = NDOF_NODE * self.nnodes
+        self.edofs = (NDOF_NODE * self.tE[:, :, None] + np.arange(4)[None, None, :]).reshape(self.nel, 32)
+        self.Qnode, self.rot_node = node_rotations(mesh)
+        self.Qel = np.ascontiguousarray(self.Qnode[self.tE])
+        self.rot_el = self.rot_node[self.tE].any(axis=1)
+        self.fquads = mesh.face_quads("supply")
+        self.fdofs = (NDOF_NODE * self.fquads[:, :, None] + np.arange(4)[None, None, :]).reshape(-1, 16)
+        self.fdN, self.fN, self.fdA = _face_quadrature(mesh.p, self.fquads)
+        self.Qf = np.ascontiguousarray(self.Qnode[self.fquads])
+        self.rot_f = self.rot_node[self.fquads].any(axis=1)
+        self._dofmaps: dict[str, DofMap] = {}
+        nel, nqp = self.bases.dV.shape
+        self._F = np.empty((nel, nqp, 3, 3))
+        self._P = np.empty((nel, nqp, 3, 3))
+        self._A = np.empty((nel, nqp, 3, 3, 3, 3))
+        self._Ke = np.empty((nel, 32, 32))
+        self._Re = np.empty((nel, 32))
+        nf = self.fquads.shape[0]
+        self._Kf = np.empty((nf, 16, 16))
+        self._Rf = np.empty((nf, 16))
+
+    # ---------------------------------------------------------------- dof helpers
+    def dof(self, nodes, comp: int) -> np.ndarray:
+        return NDOF_NODE * np.asarray(nodes) + comp
+
+    def constraint_mask(self, *, p_fixed: str, supply_uz: bool = True, rim_radial: bool = True,
+                        drain_uz: bool = True) -> np.ndarray:
+        """Constrained dofs: symmetry always; p_fixed 'all' (drained) or 'drain'."""
+        m = self.mesh
+        mask = np.zeros(self.ndof, dtype=bool)
+        rim = set(m.nodes("outer").tolist()) if rim_radial else set()
+        for name, comp in (("sym_x", 0), ("sym_y", 1)):
+            nodes = m.nodes(name)
+            plain = np.array([n for n in nodes if n not in rim], dtype=np.int64)
+            on_rim = np.array([n for n in nodes if n in rim], dtype=np.int64)
+            mask[self.dof(plain, comp)] = True
+            mask[self.dof(on_rim, 1)] = True   # normal of a symmetry plane = +-e_t at the rim
+        if rim_radial:
+            mask[self.dof(m.nodes("outer"), 0)] = True
+        if drain_uz:
+            mask[self.dof(m.nodes("drain"), 2)] = True
+        if supply_uz:
+            mask[self.dof(m.nodes("supply"), 2)] = True
+        if p_fixed == "all":
+            mask[3::4] = True
+        elif p_fixed == "drain":
+            mask[self.dof(m.nodes("drain"), 3)] = True
+        else:
+            raise ValueError(p_fixed)
+        return mask
+
+    def dofmap(self, name: str, **constraints) -> DofMap:
+        """The DofMap of a named constraint set, built (pattern + solver analysis) on first use."""
+        if name in self._dofmaps:
+            return self._dofmaps[name]
+        from cgfem.solver.linear import make_linear_solver
+
+        constrained = self.constraint_mask(**constraints)
+        gidx = np.full(self.ndof, -1, dtype=np.int64)
+        free = np.flatnonzero(~constrained)
+        gidx[free] = np.arange(free.size)
+        nfree = free.size
+        keys_parts, shapes = [], []
+        for edofs in (self.edofs, self.fdofs):
+            r = gidx[edofs]
+            R = np.broadcast_to(r[:, :, None], (r.shape[0], r.shape[1], r.shape[1]))
+            C = np.broadcast_to(r[:, None, :], R.shape)
+            valid = (R >= 0) & (C >= 0)
+            keys_parts.append(np.where(valid, R * nfree + C, -1).ravel())
+            shapes.append(R.shape)
+        keys = np.concatenate(keys_parts)
+        valid = keys >= 0
+        uniq, inv = np.unique(keys[valid], return_inverse=True)
+        pos = np.full(keys.size, -1, dtype=np.int64)
+        pos[valid] = inv
+        n_e = np.prod(shapes[0])
+        pos_e = pos[:n_e].reshape(shapes[0])
+        pos_f = pos[n_e:].reshape(shapes[1])
+        rows = uniq // nfree
+        indices = (uniq % nfree).astype(np.int32)
+        indptr = np.zeros(nfree + 1, dtype=np.int32)
+        np.cumsum(np.bincount(rows, minlength=nfree), out=indptr[1:])
+        dm = DofMap(name, constrained, free, indptr, indices, pos_e, pos_f,
+                    make_linear_solver(self.linear_solver))
+        self._dofmaps[name] = dm
+        return dm
+
+    # ---------------------------------------------------------------- state helpers
+    def split(self, x: np.ndarray):
+        """Views (nnodes,3) displacement (global components) and (nnodes,) pressure of x."""
+        X = x.reshape(self.nnodes, NDOF_NODE)
+        return X[:, :3], X[:, 3]
+
+    def local_to_global(self, dx_local: np.ndarray) -> np.ndarray:
+        """Rotate the displacement part of a dof vector from node-local to global components."""
+        D = dx_local.reshape(self.nnodes, NDOF_NODE).copy()
+        r = self.rot_node
+        D[r, :3] = np.einsum("nij,nj->ni", self.Qnode[r], D[r, :3])
+        return D.ravel()
+
+    def deformation(self, x: np.ndarray, centroid: bool = False) -> np.ndarray:
+        u, _ = self.split(x)
+        ue = np.ascontiguousarray(u[self.tE])
+        dN = self.bases.dNc if centroid else self.bases.dN
+        F = np.empty(dN.shape[:2] + (3, 3))
+        fk.deformation_gradient(dN, ue, F)
+        return F

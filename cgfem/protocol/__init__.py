@@ -1,0 +1,1 @@
+"""Protocol steps (precompression, permeation, growth, postgrowth) and the run driver."""

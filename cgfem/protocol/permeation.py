@@ -1,0 +1,202 @@
+"""Bioreactor steps: precompression (drained) and permeation (steady or ramp + hold).
+
+Boundary conditions (paper Fig. 4): symmetry planes u_n = 0; outer cylinder u_r = 0 (frictionless
+chamber wall); drain face u_z = 0 and p = 0; supply face u_z set by the platen and, in permeation,
+a prescribed inflow per current (or reference) face area. Drained steps hold p = 0 everywhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cgfem.errors import NumericalError
+from cgfem.solver.newton import NewtonResult, continuation, newton
+
+DRAINED = dict(p_fixed="all")
+PERMEATION = dict(p_fixed="drain")
+
+
+@dataclass
+class StepStats:
+    name: str
+    converged: bool = True
+    steps: int = 0
+    newton_iterations: int = 0
+    factorizations: int = 0
+    wall_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def _platen_predictor(sp, x, dz):
+    """Add a uniform axial strain increment taking the supply face down by dz (mm)."""
+    u, _ = sp.model.split(x)
+    u[:, 2] += dz * sp.mesh.p[2] / sp.height0_mm
+
+
+def set_platen(sp, x, height_mm: float) -> np.ndarray:
+    """Copy of x with the supply-face nodes at z = height_mm (u_z prescribed)."""
+    x = x.copy()
+    u, _ = sp.model.split(x)
+    sup = sp.mesh.nodes("supply")
+    u[sup, 2] = height_mm - sp.height0_mm
+    return x
+
+
+def drained_equilibrium(sp, x, gs, *, platen_from: float, platen_to: float, name: str,
+                        dofmap=("bioreactor_drained", DRAINED), progress=None):
+    """Drained equilibrium while the platen moves from one height to another (continuation)."""
+    import time
+
+    t0 = time.perf_counter()
+    dm = sp.model.dofmap(dofmap[0], **dofmap[1])
+    asm = sp.assembler
+    scales = sp.scales()
+    x = set_platen(sp, x, platen_from)
+    x.reshape(-1, 4)[:, 3] = 0.0
+    f0 = dm.stats["factorizations"]
+
+    def solve_at(xc, lo, hi):
+        xt = xc.copy()
+        h_lo = platen_from + lo * (platen_to - platen_from)
+        h_hi = platen_from + hi * (platen_to - platen_from)
+        _platen_predictor(sp, xt, h_hi - h_lo)
+        xt = set_platen(sp, xt, h_hi)
+        return newton(lambda y: asm.assemble(y, dm, gs, steady=True), xt, dm, sp.model, scales,
+                      sp.newton_opts)
+
+    if platen_from == platen_to:
+        x, res = newton(lambda y: asm.assemble(y, dm, gs, steady=True), x, dm, sp.model, scales,
+                        sp.newton_opts)
+        ok, nsteps, nit, fail = res.converged, 1, res.iterations, res
+    else:
+        x, cres = continuation(x, solve_at, sp.step_opts, progress=progress)
+        ok, nsteps, nit, fail = cres.converged, len(cres.steps), cres.newton_iterations, cres.failure
+    stats = StepStats(name, ok, nsteps, nit, dm.stats["factorizations"] - f0,
+                      time.perf_counter() - t0)
+    if not ok:
+        raise NumericalError(_explain(fail, sp, "drained equilibrium"), step=name)
+    return x, stats
+
+
+def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, progress=None):
+    """Direct steady state by continuation in the inflow 0 -> v (no solid-velocity term)."""
+    import time
+
+    t0 = time.perf_counter()
+    dm = sp.model.dofmap("permeation", **PERMEATION)
+    asm = sp.assembler
+    scales = sp.scales(velocity_mm_per_s)
+    f0 = dm.stats["factorizations"]
+    history = []
+
+    def solve_at(xc, lo, hi):
+        xt = xc
+        if len(history) >= 2 and history[-1][0] == lo:
+            (l1, x1), (l0, x0) = history[-1], history[-2]
+            if l1 > l0:
+                xt = x1 + (hi - l1) / (l1 - l0) * (x1 - x0)     # secant predictor
+        ev = lambda y: asm.assemble(y, dm, gs, steady=True, velocity=hi * velocity_mm_per_s,
+                                    current_area=current_area)
+        xn, res = newton(ev, xt, dm, sp.model, scales, sp.newton_opts)
+        if not res.converged and xt is not xc:
+            xn, res2 = newton(ev, xc, dm, sp.model, scales, sp.newton_opts)
+            res2.iterations += res.iterations
+            res = res2
+        if res.converged:
+            history.append((hi, xn))
+        return xn, res
+
+    history.append((0.0, x))
+    x, cres = continuation(x, solve_at, sp.step_opts, progress=progress)
+    stats = StepStats("permeation_steady", cres.converged, len(cres.steps), cres.newton_iterations,
+                      dm.stats["factorizations"] - f0, time.perf_counter() - t0,
+                      dict(velocity_fraction_reached=cres.lam))
+    if not cres.converged:
+        raise NumericalError(
+            f"no steady state found above {cres.lam * velocity_mm_per_s * 1e3:.4g} um/s "
+            f"(target {velocity_mm_per_s * 1e3:.4g} um/s): " + _explain(cres.failure, sp,
+                                                                          "steady permeation"),
+            step="permeation")
+    return x, stats
+
+
+def supply_pressure(sp, x) -> float:
+    """Mean pore pressure over the supply-face nodes, MPa."""
+    _, p = sp.model.split(x)
+    return float(p[sp.mesh.nodes("supply")].mean())
+
+
+def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt0: float = 10.0,
+                       steady_rtol: float = 1e-4, hold_max_s: float = 2e4, current_area=True,
+                       progress=None):
+    """Backward-Euler ramp of the inflow over ramp_s, then hold until the supply pressure settles."""
+    import time
+
+    t0 = time.perf_counter()
+    dm = sp.model.dofmap("permeation", **PERMEATION)
+    asm = sp.assembler
+    model = sp.model
+    f0 = dm.stats["factorizations"]
+    t, dt = 0.0, min(dt0, ramp_s)
+    Jn = model.deformation(x)
+    Jn = np.linalg.det(Jn)
+    opts = sp.step_opts
+    nsteps = nit = 0
+    p_old = supply_pressure(sp, x)
+    t_end = ramp_s + hold_max_s
+    settled = False
+    while t < t_end:
+        if t < ramp_s:
+            dt = min(dt, ramp_s - t)
+        t_new = t + dt
+        v = velocity_mm_per_s * min(t_new / ramp_s, 1.0)
+        scales = sp.scales(velocity_mm_per_s, dt)
+        ev = lambda y: asm.assemble(y, dm, gs, steady=False, velocity=v, Jn=Jn, dt=dt,
+                                    current_area=current_area)
+        xn, res = newton(ev, x, dm, model, scales, sp.newton_opts)
+        nit += res.iterations
+        if not res.converged:
+            dt *= opts.cutback
+            if dt < 1e-6 * ramp_s:
+                raise NumericalError(
+                    f"transient permeation stopped at t = {t:.4g} s: "
+                    + _explain(res, sp, "transient permeation"), step="permeation")
+            continue
+        x, t = xn, t_new
+        nsteps += 1
+        Jn = np.linalg.det(model.deformation(x))
+        p_new = supply_pressure(sp, x)
+        change = abs(p_new - p_old) / max(abs(p_new), 1e-12)
+        p_old = p_new
+        if progress is not None:
+            progress(t, res)
+        if res.iterations <= opts.easy_iterations:
+            dt *= opts.grow
+        if t >= ramp_s and change < steady_rtol:
+            settled = True
+            break
+    stats = StepStats("permeation_transient", settled, nsteps, nit,
+                      dm.stats["factorizations"] - f0, time.perf_counter() - t0,
+                      dict(time_s=t))
+    if not settled:
+        raise NumericalError(f"no steady state within {hold_max_s:g} s of hold", step="permeation")
+    return x, stats
+
+
+def _explain(res: NewtonResult | None, sp, what: str) -> str:
+    """A physical reading of a Newton failure."""
+    if res is None:
+        return f"{what} did not converge"
+    layer = None
+    if res.worst_element >= 0:
+        layer = int(sp.mesh.layer[res.worst_element]) + 1
+    where = f" (worst element in layer {layer} of {sp.mesh.n_thickness}, 1 = drain)" if layer else ""
+    if res.reason == "pore_collapse":
+        return (f"{what}: pore collapse, J fell to the solid volume fraction{where}; "
+                "the drain-side layer is compacted to zero porosity")
+    if res.reason == "inverted":
+        return f"{what}: an element inverted (J <= 0){where}"
+    pore = f", min J/phi_s = {res.min_pore:.3g}" if np.isfinite(res.min_pore) else ""
+    return f"{what}: Newton failed ({res.reason}){where}{pore}"

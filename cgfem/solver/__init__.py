@@ -1,0 +1,1 @@
+"""Linear solvers, Newton iteration and load stepping."""

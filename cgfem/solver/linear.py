@@ -1,0 +1,111 @@
+"""Sparse direct solvers with the pattern analysed once.
+
+`make_linear_solver(kind)` returns an object with `factorize(A)` (CSR, fixed pattern: the first call
+analyses the pattern, later calls only refactor numerically) and `solve(b)`.
+
+* ``pardiso``: MKL PARDISO through pypardiso (real nonsymmetric, mtype 11): phase 11 once per pattern,
+  phase 22 per factorization, phase 33 per solve. x86-64 only.
+* ``superlu``: SciPy SuperLU with a symmetric-mode minimum-degree ordering on A^T + A, the pure-pip
+  fallback (about 3-5x slower per factorization on the paper mesh).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+
+
+def pardiso_available() -> bool:
+    try:
+        import pypardiso  # noqa: F401
+    except Exception:  # MKL missing or not loadable on this platform
+        return False
+    return True
+
+
+class PardisoSolver:
+    """PARDISO with analysis reuse: `factorize` re-analyses only when the pattern changes."""
+
+    name = "pardiso"
+
+    def __init__(self):
+        import pypardiso
+
+        self._ps = pypardiso.PyPardisoSolver(mtype=11)
+        self._pattern = None
+        self._A = None
+        self.n_factorizations = 0
+        self.n_solves = 0
+
+    def factorize(self, A: sp.csr_matrix) -> None:
+        A = _checked_csr(A)
+        key = (A.shape[0], A.nnz, id(A.indptr), id(A.indices))
+        if self._pattern is None or self._pattern[:2] != key[:2] or not (
+            np.array_equal(self._pattern[2], A.indptr) and np.array_equal(self._pattern[3], A.indices)
+        ):
+            self._ps.free_memory(everything=True)
+            self._ps.set_iparm(1, 0)
+            self._ps.set_phase(11)
+            self._ps._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            self._pattern = (A.shape[0], A.nnz, A.indptr.copy(), A.indices.copy())
+        self._ps.set_phase(22)
+        self._ps._call_pardiso(A, np.zeros((A.shape[0], 1)))
+        self._A = A
+        self.n_factorizations += 1
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        self._ps.set_phase(33)
+        x = self._ps._call_pardiso(self._A, np.asfortranarray(b.reshape(-1, 1)))
+        self.n_solves += 1
+        return x.ravel()
+
+    def __del__(self):
+        try:
+            self._ps.free_memory(everything=True)
+        except Exception:
+            pass
+
+
+class SuperLUSolver:
+    """SciPy SuperLU, MMD on A^T + A in symmetric mode (good for the u-p saddle structure)."""
+
+    name = "superlu"
+
+    def __init__(self):
+        self._lu = None
+        self.n_factorizations = 0
+        self.n_solves = 0
+
+    def factorize(self, A: sp.csr_matrix) -> None:
+        A = _checked_csr(A)
+        self._lu = spl.splu(
+            A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01,
+            options=dict(SymmetricMode=True),
+        )
+        self.n_factorizations += 1
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        self.n_solves += 1
+        return self._lu.solve(b)
+
+
+def _checked_csr(A) -> sp.csr_matrix:
+    if not sp.isspmatrix_csr(A) and not isinstance(A, sp.csr_array):
+        A = sp.csr_matrix(A)
+    if not A.has_sorted_indices:
+        A.sort_indices()
+    if A.dtype != np.float64:
+        A = A.astype(np.float64)
+    return A
+
+
+def make_linear_solver(kind: str = "auto"):
+    """`auto` picks PARDISO where it loads, SuperLU otherwise."""
+    if kind == "auto":
+        kind = "pardiso" if pardiso_available() else "superlu"
+    if kind == "pardiso":
+        return PardisoSolver()
+    if kind == "superlu":
+        return SuperLUSolver()
+    raise ValueError(f"unknown linear solver {kind!r}")

@@ -1,0 +1,165 @@
+"""Newton iteration with a residual line search, and adaptive load/time stepping.
+
+Failure is a value (`NewtonResult.converged = False` with a reason); only the protocol layer turns
+repeated failure at the smallest step into a `NumericalError` with a physical explanation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass
+class NewtonOptions:
+    max_iter: int = 25
+    rtol: float = 1e-8
+    atol: float = 1e-12
+    max_line_search: int = 6
+
+
+@dataclass
+class NewtonResult:
+    converged: bool
+    iterations: int
+    reason: str = ""
+    residual_u: float = np.nan
+    residual_p: float = np.nan
+    min_pore: float = np.nan
+    worst_element: int = -1
+    times: dict = field(default_factory=dict)
+
+
+@dataclass
+class Scales:
+    """Typical nodal force (N) and nodal fluid flow (mm^3, or mm^3/s in steady state)."""
+
+    force: float
+    flow: float
+
+
+def _norms(R, is_p):
+    ru = float(np.abs(R[~is_p]).max()) if (~is_p).any() else 0.0
+    rp = float(np.abs(R[is_p]).max()) if is_p.any() else 0.0
+    return ru, rp
+
+
+def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
+           opts: NewtonOptions) -> tuple[np.ndarray, NewtonResult]:
+    """Solve R(x) = 0 on the free dofs of `dm`; `evaluate(x)` returns an assembly Evaluation.
+
+    Returns the final x (the input x unchanged when not converged) and the result record.
+    """
+    t_asm = t_fac = t_sol = 0.0
+    is_p = (dm.free % 4) == 3
+    t0 = time.perf_counter()
+    ev = evaluate(x)
+    t_asm += time.perf_counter() - t0
+    if not ev.ok:
+        return x, NewtonResult(False, 0, "pore_collapse" if ev.min_J > 0 else "inverted",
+                               min_pore=ev.min_pore, worst_element=ev.worst_element)
+    ru0, rp0 = _norms(ev.R, is_p)
+    tol_u = max(opts.rtol * max(ru0, scales.force), opts.atol * scales.force)
+    tol_p = max(opts.rtol * max(rp0, scales.flow), opts.atol * scales.flow)
+    merit = ru0 / scales.force + rp0 / scales.flow
+    xk = x
+    for it in range(1, opts.max_iter + 1):
+        ru, rp = _norms(ev.R, is_p)
+        if ru <= tol_u and rp <= tol_p and it > 1:
+            return xk, NewtonResult(True, it - 1, "", ru, rp, ev.min_pore, ev.worst_element,
+                                    dict(assembly=t_asm, factorization=t_fac, solve=t_sol))
+        t0 = time.perf_counter()
+        dm.solver.factorize(ev.K)
+        t1 = time.perf_counter()
+        dxf = dm.solver.solve(-ev.R)
+        t2 = time.perf_counter()
+        t_fac += t1 - t0
+        t_sol += t2 - t1
+        dm.stats["factorizations"] += 1
+        dm.stats["solves"] += 1
+        if not np.all(np.isfinite(dxf)):
+            return x, NewtonResult(False, it, "singular", ru, rp, ev.min_pore, ev.worst_element)
+        dx = np.zeros(model.ndof)
+        dx[dm.free] = dxf
+        dx = model.local_to_global(dx)
+        alpha, accepted = 1.0, None
+        for _ in range(opts.max_line_search):
+            xt = xk + alpha * dx
+            t0 = time.perf_counter()
+            evt = evaluate(xt)
+            t_asm += time.perf_counter() - t0
+            if evt.ok:
+                ru_t, rp_t = _norms(evt.R, is_p)
+                merit_t = ru_t / scales.force + rp_t / scales.flow
+                # accept full steps that do not blow up (Newton may raise the residual at first)
+                if merit_t < merit or (alpha == 1.0 and merit_t < 10.0 * merit and it <= 3):
+                    accepted = (xt, evt, merit_t)
+                    break
+            alpha *= 0.5
+        if accepted is None:
+            reason = "pore_collapse" if (evt.ok is False and evt.min_J > 0) else "line_search"
+            if evt.ok is False and evt.min_J <= 0:
+                reason = "inverted"
+            return x, NewtonResult(False, it, reason, ru, rp, evt.min_pore, evt.worst_element)
+        xk, ev, merit = accepted
+    ru, rp = _norms(ev.R, is_p)
+    return x, NewtonResult(False, opts.max_iter, "max_iterations", ru, rp, ev.min_pore,
+                           ev.worst_element)
+
+
+@dataclass
+class SteppingOptions:
+    initial_fraction: float = 0.1
+    min_fraction: float = 1e-4
+    cutback: float = 0.5
+    grow: float = 1.5
+    easy_iterations: int = 5
+
+
+@dataclass
+class StepRecord:
+    lam: float
+    iterations: int
+
+
+@dataclass
+class ContinuationResult:
+    converged: bool
+    lam: float
+    steps: list
+    failure: NewtonResult | None = None
+    newton_iterations: int = 0
+
+
+def continuation(x0: np.ndarray, solve_at: Callable[[np.ndarray, float, float], tuple],
+                 opts: SteppingOptions, lam0: float = 0.0, lam1: float = 1.0,
+                 progress: Callable | None = None) -> tuple[np.ndarray, ContinuationResult]:
+    """Advance a load parameter from lam0 to lam1 with cut-back/grow step control.
+
+    `solve_at(x, lam_old, lam_new)` returns (x_new, NewtonResult) starting from the converged x at
+    lam_old. On failure at the smallest step the last converged x and lam are returned.
+    """
+    x, lam = x0, lam0
+    span = lam1 - lam0
+    dlam = opts.initial_fraction * span
+    steps, total_it, last_fail = [], 0, None
+    while lam < lam1 - 1e-14 * abs(span):
+        target = min(lam + dlam, lam1)
+        xn, res = solve_at(x, lam, target)
+        total_it += res.iterations
+        if res.converged:
+            x, lam = xn, target
+            steps.append(StepRecord(lam, res.iterations))
+            if progress is not None:
+                progress(lam, res)
+            if res.iterations <= opts.easy_iterations:
+                dlam *= opts.grow
+        else:
+            last_fail = res
+            dlam *= opts.cutback
+            if dlam < opts.min_fraction * span:
+                return x, ContinuationResult(False, lam, steps, res, total_it)
+    return x, ContinuationResult(True, lam, steps, last_fail, total_it)
