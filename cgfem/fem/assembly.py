@@ -41,6 +41,7 @@ class Evaluation:
 
     R: np.ndarray
     K: sp.csr_matrix | None
+    R_full: np.ndarray | None   # residual on every dof (node-local components): reactions
     J: np.ndarray           # (nel, nqp)
     min_J: float
     min_pore: float         # min over qps of J / phi_s_ref (pore collapse at <= 1)
@@ -60,8 +61,9 @@ class Assembler:
 
     def assemble(self, x, dm, gs: GrowthState, *, steady: bool, velocity: float = 0.0,
                  Jn=None, dt: float = 1.0, current_area: bool = True, with_tangent: bool = True,
-                 ) -> Evaluation:
-        """x: full dof vector (global displacement components). velocity: inflow, mm/s."""
+                 f_ext=None) -> Evaluation:
+        """x: full dof vector (global displacement components). velocity: inflow, mm/s.
+        f_ext: optional external nodal forces (full dof vector, node-local components)."""
         m, prm, b = self.model, self.params, self.model.bases
         u, p = m.split(x)
         ue = np.ascontiguousarray(u[m.tE])
@@ -81,7 +83,7 @@ class Assembler:
         worst = int(np.argmin(pore.min(axis=1)))
         ok = bool(J.min() > 0.0 and pore.min() > 1.0)
         if not ok:
-            return Evaluation(None, None, J, float(J.min()), float(pore.min()), worst, False)
+            return Evaluation(None, None, None, J, float(J.min()), float(pore.min()), worst, False)
         c_mass, s = (0.0, 1.0) if steady else (1.0, float(dt))
         if Jn is None:
             Jn = J
@@ -95,6 +97,8 @@ class Assembler:
             fk.supply_flux_facets(m.fdN, m.fN, m.fdA, uf, s * velocity, current_area, m.Qf,
                                   m.rot_f, m._Kf, m._Rf)
             fk.scatter_vector(m._Rf, m.fdofs, Rg)
+        if f_ext is not None:
+            Rg -= f_ext
         K = None
         if with_tangent:
             data = np.zeros(dm.nnz)
@@ -102,4 +106,4 @@ class Assembler:
             if use_faces:
                 fk.scatter(m._Kf, dm.pos_f, data)
             K = sp.csr_matrix((data, dm.indices, dm.indptr), shape=(dm.nfree, dm.nfree))
-        return Evaluation(Rg[dm.free], K, J, float(J.min()), float(pore.min()), worst, True)
+        return Evaluation(Rg[dm.free], K, Rg, J, float(J.min()), float(pore.min()), worst, True)

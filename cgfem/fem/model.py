@@ -44,7 +44,7 @@ def _skfem_bases(mesh: SpecimenMesh) -> Bases:
         return np.ascontiguousarray(g.transpose(2, 3, 0, 1))
 
     def values(basis):
-        return np.ascontiguousarray(np.stack([basis.basis[a][0].value[0] for a in range(8)], axis=1))
+        return np.ascontiguousarray(np.stack([np.asarray(basis.basis[a][0])[0] for a in range(8)], axis=1))
 
     dV = np.ascontiguousarray(b.dx)
     return Bases(grads(b), values(b), dV, grads(bc), values(bc), dV.sum(axis=1))
@@ -144,12 +144,21 @@ class SpecimenModel:
         self._Rf = np.empty((nf, 16))
 
     # ---------------------------------------------------------------- dof helpers
+    def face_load(self, traction_z: float) -> np.ndarray:
+        """Consistent nodal forces (full dof vector) of a uniform axial traction (MPa) on the supply
+        face, per reference area (a dead load)."""
+        f = np.zeros(self.ndof)
+        nodal = np.einsum("fq,qa->fa", self.fdA, self.fN) * traction_z
+        np.add.at(f, NDOF_NODE * self.fquads + 2, nodal)
+        return f
+
     def dof(self, nodes, comp: int) -> np.ndarray:
         return NDOF_NODE * np.asarray(nodes) + comp
 
     def constraint_mask(self, *, p_fixed: str, supply_uz: bool = True, rim_radial: bool = True,
                         drain_uz: bool = True) -> np.ndarray:
-        """Constrained dofs: symmetry always; p_fixed 'all' (drained) or 'drain'."""
+        """Constrained dofs: symmetry planes always; p = 0 on 'all' nodes (drained), 'drain', 'supply'
+        or 'none'; optional axial platen (supply u_z), chamber wall (u_r) and drain u_z."""
         m = self.mesh
         mask = np.zeros(self.ndof, dtype=bool)
         rim = set(m.nodes("outer").tolist()) if rim_radial else set()
@@ -167,10 +176,10 @@ class SpecimenModel:
             mask[self.dof(m.nodes("supply"), 2)] = True
         if p_fixed == "all":
             mask[3::4] = True
-        elif p_fixed == "drain":
-            mask[self.dof(m.nodes("drain"), 3)] = True
-        else:
-            raise ValueError(p_fixed)
+        elif p_fixed in ("drain", "supply"):
+            mask[self.dof(m.nodes(p_fixed), 3)] = True
+        elif p_fixed != "none":
+            raise ValueError(f"p_fixed must be all, drain, supply or none, not {p_fixed!r}")
         return mask
 
     def dofmap(self, name: str, **constraints) -> DofMap:

@@ -1,0 +1,1 @@
+"""Growth: triggers, the element growth routine (EGR, Eqs. 13-18) and mass bookkeeping."""

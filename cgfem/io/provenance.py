@@ -1,0 +1,46 @@
+"""run.json: version, git commit, config hash, wall times, Newton and step statistics."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from datetime import datetime, timezone
+from pathlib import Path
+
+
+def git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def write_run_json(path: Path, cfg, info: dict) -> None:
+    import cgfem
+    from cgfem.config import config_hash
+
+    doc = {
+        "cgfem_version": cgfem.__version__,
+        "git_commit": git_commit(),
+        "config_name": cfg.name,
+        "config_hash": config_hash(cfg),
+        "python": platform.python_version(),
+        "written_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        **info,
+    }
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2, default=_jsonable))
+    tmp.replace(path)
+
+
+def _jsonable(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)

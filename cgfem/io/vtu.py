@@ -1,0 +1,45 @@
+"""ParaView output: one .vtu per saved state plus a .pvd time index (no h5py needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+
+def write_vtu(path: Path, points: np.ndarray, hexes_vtk: np.ndarray, point_data: dict,
+              cell_data: dict) -> None:
+    """points (3, nnodes) reference coordinates; hexes_vtk (8, nel) in VTK order."""
+    import meshio
+
+    mesh = meshio.Mesh(
+        np.ascontiguousarray(points.T),
+        [("hexahedron", np.ascontiguousarray(hexes_vtk.T))],
+        point_data={k: np.ascontiguousarray(v) for k, v in point_data.items()},
+        cell_data={k: [np.ascontiguousarray(v)] for k, v in cell_data.items()},
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.vtu")
+    mesh.write(tmp, binary=True)
+    tmp.replace(path)
+
+
+def write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
+    """entries: (time, file name relative to the .pvd) sorted by time."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    for t, name in sorted(entries):
+        lines.append(f'    <DataSet timestep="{t:g}" group="" part="0" file={quoteattr(name)}/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    path.write_text("\n".join(lines))
+
+
+def read_pvd(path: Path) -> list[tuple[float, str]]:
+    import re
+
+    if not path.exists():
+        return []
+    found = re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', path.read_text())
+    return [(float(t), f) for t, f in found]

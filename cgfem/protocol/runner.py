@@ -1,0 +1,341 @@
+"""The whole protocol from one config: precompression, the growth days, postgrowth experiments.
+
+Days (interface contract): permeation is solved on days 0..N; growth increments are applied after
+the permeation of days 0..N-1, followed by the drained re-equilibration of the grown, residually
+stressed specimen in the bioreactor (radius held at the chamber wall, drain fixed, platen at the
+precompression height). `checkpoints/day_NNN.npz` holds the state with NNN increments; a run can be
+resumed from the last one and loses at most the day in progress.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cgfem.errors import InputError, NumericalError
+from cgfem.growth.state import Densities, SpecimenGrowth, grow
+from cgfem.growth.triggers import stimulated_mask
+from cgfem.io.tables import read_csv_rows, write_csv
+from cgfem.protocol.fields import daily_row, layer_profiles, platen_stress
+from cgfem.protocol.permeation import (drained_equilibrium, permeate_steady, permeate_transient,
+                                       supply_pressure)
+from cgfem.protocol.progress import Progress
+from cgfem.protocol.specimen import Specimen, build_specimen, centroid_fields
+
+DAILY_COLUMNS = ["day", "pressure_drop_MPa", "supply_stress_zz_MPa", "max_tresca_MPa",
+                 "stimulated_fraction", "max_compressive_strain", "newton_iterations", "wall_s"]
+PROFILE_COLUMNS = ["day", "layer", "z_mm", "pressure_MPa", "tresca_MPa", "stress_rr_MPa",
+                   "stress_tt_MPa", "stress_zz_MPa", "stretch_zz", "flux_um_per_s",
+                   "permeability_m2_per_Pa_s", "stimulated_fraction", "phi_s"]
+CHECKPOINT_VERSION = 1
+
+
+@dataclass
+class DayState:
+    """The drained bioreactor state with `day` growth increments (what a checkpoint holds)."""
+
+    day: int
+    x: np.ndarray
+    growth: SpecimenGrowth
+
+
+@dataclass
+class Timers:
+    permeation: float = 0.0
+    growth_solve: float = 0.0
+    re_equilibration: float = 0.0
+    io: float = 0.0
+    precompression: float = 0.0
+    postgrowth: float = 0.0
+
+    def as_dict(self):
+        return {k: round(v, 3) for k, v in self.__dict__.items()}
+
+
+# ------------------------------------------------------------------------------------ checkpoints
+def checkpoint_path(run_dir: Path, day: int) -> Path:
+    return Path(run_dir) / "checkpoints" / f"day_{day:03d}.npz"
+
+
+def save_checkpoint(run_dir: Path, state: DayState, cfg) -> Path:
+    from cgfem.config import config_hash
+
+    path = checkpoint_path(run_dir, state.day)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez(tmp, version=CHECKPOINT_VERSION, day=state.day, x=state.x,
+             config_hash=np.array(config_hash(cfg)), **state.growth.to_arrays())
+    tmp.replace(path)
+    return path
+
+
+def load_checkpoint(path: Path, nel: int, ndof: int) -> DayState:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            state = DayState(int(z["day"]), np.array(z["x"]), SpecimenGrowth.from_arrays(z))
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(f"{path}: corrupt or incompatible checkpoint ({exc})") from None
+    if state.x.size != ndof or state.growth.U.shape[0] != nel:
+        raise InputError(f"{path}: checkpoint does not match the configured mesh")
+    return state
+
+
+def last_checkpoint(run_dir: Path) -> Path | None:
+    found = sorted((Path(run_dir) / "checkpoints").glob("day_[0-9][0-9][0-9].npz"))
+    return found[-1] if found else None
+
+
+# ------------------------------------------------------------------------------------ the run
+@dataclass
+class RunContext:
+    cfg: object
+    run_dir: Path
+    sp: Specimen
+    rho: Densities
+    progress: Progress
+    timers: Timers = field(default_factory=Timers)
+    daily: list = field(default_factory=list)
+    profiles: list = field(default_factory=list)
+    vtu_entries: list = field(default_factory=list)
+    steps: list = field(default_factory=list)
+
+
+def start_state(ctx: RunContext) -> DayState:
+    """Precompression of the day-0 specimen (drained, platen 0.29 -> 0.25 mm)."""
+    sp, cfg = ctx.sp, ctx.cfg
+    t0 = time.perf_counter()
+    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    x = np.zeros(sp.model.ndof)
+    x, st = drained_equilibrium(
+        sp, x, sg.mechanics(ctx.rho), platen_from=cfg.specimen.height_mm,
+        platen_to=cfg.protocol.precompression.height_mm, name="precompression",
+        progress=lambda lam, r: ctx.progress.status(0, "precompression", f"{lam:.0%}"))
+    ctx.steps.append(st.__dict__)
+    ctx.timers.precompression += time.perf_counter() - t0
+    ctx.progress.log(f"precompression to {cfg.protocol.precompression.height_mm:g} mm: "
+                     f"{st.steps} steps, {st.newton_iterations} Newton iterations")
+    return DayState(0, x, sg)
+
+
+def permeation_day(ctx: RunContext, state: DayState, warm: np.ndarray | None):
+    """The day's permeation steady state (direct steady solve, or ramp + hold)."""
+    sp, perm = ctx.sp, ctx.cfg.protocol.permeation
+    gs = state.growth.mechanics(ctx.rho)
+    v = perm.velocity_um_per_s * 1e-3
+    current = perm.flux_area == "current"
+    report = lambda lam, r: ctx.progress.status(state.day, "permeation",
+                                                f"{lam:.3g} ({r.iterations} Newton its)")
+    if perm.mode == "transient":
+        return permeate_transient(sp, state.x, gs, v, perm.ramp_s, dt0=perm.dt_initial_s,
+                                  steady_rtol=perm.steady_rtol, hold_max_s=perm.hold_max_s,
+                                  current_area=current, progress=report)
+    if warm is not None:
+        # the steady state moves little from one day to the next: try Newton from yesterday's
+        from cgfem.solver.newton import newton
+
+        dm = sp.model.dofmap("permeation", p_fixed="drain")
+        xw = warm.copy()
+        xw.reshape(-1, 4)[:, :3] = state.x.reshape(-1, 4)[:, :3] + (
+            warm.reshape(-1, 4)[:, :3] - ctx._warm_base.reshape(-1, 4)[:, :3])
+        f0 = dm.stats["factorizations"]
+        t0 = time.perf_counter()
+        xn, res = newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True, velocity=v,
+                                                         current_area=current),
+                         xw, dm, sp.model, sp.scales(v), sp.newton_opts)
+        if res.converged:
+            from cgfem.protocol.permeation import StepStats
+
+            return xn, StepStats("permeation_steady_warm", True, 1, res.iterations,
+                                 dm.stats["factorizations"] - f0, time.perf_counter() - t0)
+    return permeate_steady(sp, state.x, gs, v, current_area=current, progress=report)
+
+
+def record_day(ctx: RunContext, state: DayState, x_perm, stats, wall):
+    sp, cfg = ctx.sp, ctx.cfg
+    trig = cfg.protocol.growth.trigger
+    gs = state.growth.mechanics(ctx.rho)
+    cf = centroid_fields(sp, x_perm, gs)
+    stim = stimulated_mask(trig, cf)
+    half = trig.tresca == "half"
+    p_sup = supply_pressure(sp, x_perm)
+    szz = platen_stress(sp, x_perm, gs)
+    ctx.daily.append(daily_row(state.day, sp, cf, p_sup, szz, stim, stats.newton_iterations,
+                               wall, half))
+    ctx.profiles.extend(layer_profiles(state.day, sp, cf, stim, half))
+    return cf, stim
+
+
+def write_tables(ctx: RunContext):
+    t0 = time.perf_counter()
+    tables = ctx.run_dir / "tables"
+    write_csv(tables / "daily.csv", ctx.daily, DAILY_COLUMNS)
+    write_csv(tables / "profiles.csv", ctx.profiles, PROFILE_COLUMNS)
+    ctx.timers.io += time.perf_counter() - t0
+
+
+def write_day_vtu(ctx: RunContext, state: DayState, x, cf, stim):
+    if not ctx.cfg.output.vtu:
+        return
+    from cgfem.io.vtu import write_pvd
+    from cgfem.protocol.vtkfields import specimen_vtu
+
+    t0 = time.perf_counter()
+    name = f"day_{state.day:03d}.vtu"
+    specimen_vtu(ctx.run_dir / "vtu" / name, ctx.sp, x, state.growth, ctx.rho, cf, stim,
+                 ctx.cfg.postgrowth.n_slices)
+    ctx.vtu_entries = [e for e in ctx.vtu_entries if e[1] != name] + [(float(state.day), name)]
+    write_pvd(ctx.run_dir / "vtu" / "specimen.pvd", ctx.vtu_entries)
+    ctx.timers.io += time.perf_counter() - t0
+
+
+def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
+    sp, cfg = ctx.sp, ctx.cfg
+    t0 = time.perf_counter()
+    sg, rep = grow(state.growth, stim, cfg, sp.params)
+    ctx.timers.growth_solve += time.perf_counter() - t0
+    t0 = time.perf_counter()
+    h = cfg.protocol.precompression.height_mm
+    try:
+        x, st = drained_equilibrium(sp, state.x, sg.mechanics(ctx.rho), platen_from=h,
+                                    platen_to=h, name="re-equilibration")
+    except NumericalError:
+        x, st = _reequilibrate_gradually(ctx, state, sg)
+    ctx.steps.append({**st.__dict__, "day": state.day})
+    ctx.timers.re_equilibration += time.perf_counter() - t0
+    return DayState(state.day + 1, x, sg)
+
+
+def _reequilibrate_gradually(ctx, state, sg_new):
+    """Continuation in the growth increment when one Newton solve cannot take the whole day."""
+    from cgfem.fem.assembly import GrowthState
+    from cgfem.solver.newton import continuation, newton
+
+    sp = ctx.sp
+    g0, g1 = state.growth.mechanics(ctx.rho), sg_new.mechanics(ctx.rho)
+    dm = sp.model.dofmap("bioreactor_drained", p_fixed="all")
+
+    def at(lam):
+        mix = lambda a, b: (1 - lam) * a + lam * b
+        return GrowthState(mix(g0.Hp, g1.Hp), mix(g0.Hc, g1.Hc), mix(g0.phi_s_ref, g1.phi_s_ref))
+
+    def solve_at(x, lo, hi):
+        gs = at(hi)
+        return newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True), x, dm, sp.model,
+                      sp.scales(), sp.newton_opts)
+
+    x, cres = continuation(state.x, solve_at, sp.step_opts)
+    if not cres.converged:
+        from cgfem.protocol.permeation import _explain
+
+        raise NumericalError(_explain(cres.failure, sp, "re-equilibration after growth"),
+                             day=state.day, step="re-equilibration")
+    from cgfem.protocol.permeation import StepStats
+
+    return x, StepStats("re-equilibration", True, len(cres.steps), cres.newton_iterations)
+
+
+def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
+                   postgrowth: bool = True) -> dict:
+    """Run the protocol of `cfg` into `run_dir` (which the caller prepared); returns run info."""
+    from cgfem.io.provenance import write_run_json
+    from cgfem.io.vtu import read_pvd
+
+    t_start = time.perf_counter()
+    run_dir = Path(run_dir)
+    n_days = cfg.protocol.growth.days
+    progress = Progress(quiet, n_days)
+    sp = build_specimen(cfg)
+    ctx = RunContext(cfg, run_dir, sp, Densities.from_config(cfg), progress)
+    ctx._warm_base = None
+    if resume:
+        path = last_checkpoint(run_dir)
+        if path is None:
+            raise InputError(f"{run_dir}: no checkpoint to resume from")
+        state = load_checkpoint(path, sp.model.nel, sp.model.ndof)
+        ctx.daily = [r for r in read_csv_rows(run_dir / "tables" / "daily.csv") if r["day"] < state.day]
+        ctx.profiles = [r for r in read_csv_rows(run_dir / "tables" / "profiles.csv")
+                        if r["day"] < state.day]
+        ctx.vtu_entries = [e for e in read_pvd(run_dir / "vtu" / "specimen.pvd") if e[0] < state.day]
+        progress.log(f"resuming from {path.name} (day {state.day})")
+    else:
+        state = start_state(ctx)
+        save_checkpoint(run_dir, state, cfg)
+    status, failure = "done", None
+    warm = None
+    try:
+        while state.day <= n_days:
+            t_day = time.perf_counter()
+            t0 = time.perf_counter()
+            x_perm, st = permeation_day(ctx, state, warm)
+            ctx.timers.permeation += time.perf_counter() - t0
+            ctx.steps.append({**st.__dict__, "day": state.day})
+            cf, stim = record_day(ctx, state, x_perm, st, time.perf_counter() - t_day)
+            write_tables(ctx)
+            write_day_vtu(ctx, state, x_perm, cf, stim)
+            row = ctx.daily[-1]
+            progress.log(f"day {state.day}: pressure drop {row['pressure_drop_MPa']:.4f} MPa, "
+                         f"supply stress {row['supply_stress_zz_MPa']:.4f} MPa, stimulated "
+                         f"{row['stimulated_fraction']:.1%}, {st.newton_iterations} Newton its")
+            if state.day == n_days:
+                break
+            warm, ctx._warm_base = x_perm, state.x
+            state = grow_and_reequilibrate(ctx, state, stim)
+            save_checkpoint(run_dir, state, cfg)
+            progress.day_times.append(time.perf_counter() - t_day)
+    except NumericalError as exc:
+        status, failure = "numerical_failure", exc
+        if exc.day is None:
+            exc.day = state.day
+            exc.args = (f"day {state.day}: {exc.args[0]}",)
+    except KeyboardInterrupt:
+        status = "interrupted"
+        _finish(ctx, cfg, t_start, status, None, write_run_json)
+        raise
+    if status == "done" and postgrowth and cfg.postgrowth.days:
+        from cgfem.protocol.postgrowth import run_postgrowth_days
+
+        t0 = time.perf_counter()
+        try:
+            run_postgrowth_days(cfg, run_dir, cfg.postgrowth.days, sp=sp, progress=progress)
+        except NumericalError as exc:
+            status, failure = "numerical_failure", exc
+        ctx.timers.postgrowth += time.perf_counter() - t0
+    info = _finish(ctx, cfg, t_start, status, failure, write_run_json)
+    if failure is not None:
+        raise failure
+    return info
+
+
+def _finish(ctx, cfg, t_start, status, failure, write_run_json):
+    dms = ctx.sp.model._dofmaps
+    info = {
+        "status": status,
+        "failure": str(failure) if failure else None,
+        "days_completed": [int(r["day"]) for r in ctx.daily],
+        "wall_s": round(time.perf_counter() - t_start, 3),
+        "wall_split_s": ctx.timers.as_dict(),
+        "mesh": {"elements": ctx.sp.model.nel, "nodes": ctx.sp.model.nnodes},
+        "linear_solver": next(iter(dms.values())).solver.name if dms else None,
+        "dofmaps": {k: {"free_dofs": int(d.nfree), "nnz": int(d.nnz), **d.stats}
+                    for k, d in dms.items()},
+        "steps": ctx.steps,
+    }
+    write_run_json(ctx.run_dir / "run.json", cfg, info)
+    ctx.progress.log(f"{status}: wall {info['wall_s']:.1f} s -> {ctx.run_dir}")
+    return info
+
+
+def run_postgrowth(cfg, run_dir, days=None):
+    """`cgfem postgrow`: the postgrowth experiments from the checkpoints of an earlier run."""
+    from cgfem.protocol.postgrowth import run_postgrowth_days
+
+    days = list(cfg.postgrowth.days) if days is None else list(days)
+    if not days:
+        raise InputError("no postgrowth days: give --day N or set postgrowth.days")
+    for d in days:
+        if not checkpoint_path(run_dir, d).exists():
+            raise InputError(f"{checkpoint_path(run_dir, d)}: no checkpoint for day {d}")
+    return run_postgrowth_days(cfg, Path(run_dir), days)

@@ -1,0 +1,195 @@
+"""The ``cgfem`` command line: run, postgrow, validate, material, schema.
+
+Thin and lazy: commands import cgfem's numerical modules only when they run, so ``--help`` and
+``validate`` compile nothing. cgfem's own errors become ``error: ...`` lines on stderr with their
+exit code (2 bad input, 3 numerical failure); Ctrl-C exits 130; other exceptions keep their traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+
+import click
+
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+
+
+def _print_version(ctx: click.Context, _param, value: bool) -> None:
+    if value and not ctx.resilient_parsing:
+        from cgfem import __version__
+
+        click.echo(f"cgfem {__version__}")
+        ctx.exit()
+
+
+def _handle_errors(func):
+    """Map CgfemError to 'error: ...' lines + its exit code, KeyboardInterrupt to 130.
+
+    The command gets a ``where`` dict and puts ``where["run_dir"]`` there once its folder holds
+    results, so that exit 3 and 130 can say where the finished days are.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        from cgfem.errors import CgfemError, ConfigError
+
+        where: dict[str, Path] = {}
+        try:
+            return func(*args, where=where, **kwargs)
+        except ConfigError as exc:
+            _fail(exc.messages, exc.exit_code)
+        except CgfemError as exc:
+            lines = str(exc).splitlines() or [type(exc).__name__]
+            if exc.exit_code == 3 and "run_dir" in where:
+                lines[-1] += f" (finished results are kept in {where['run_dir']})"
+            _fail(lines, exc.exit_code)
+        except KeyboardInterrupt:
+            kept = f"; finished days are kept in {where['run_dir']}" if "run_dir" in where else ""
+            _fail([f"interrupted{kept}"], 130)
+
+    return wrapper
+
+
+def _fail(lines: list[str], code: int) -> None:
+    for line in lines:
+        click.echo(f"error: {line}", err=True)
+    sys.exit(code)
+
+
+set_option = click.option(
+    "--set", "overrides", multiple=True, metavar="KEY=VALUE",
+    help="Override a config key, e.g. --set protocol.permeation.velocity_um_per_s=0.35 (repeatable; "
+         "VALUE is YAML: 0.35, [0.1, 0.2], tresca).")
+config_argument = click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+out_option = click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+                          help="Output folder [default: results/<name>].")
+
+
+@click.group(context_settings=CONTEXT)
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_print_version,
+              help="Show the version and exit.")
+def cli() -> None:
+    """Cartilage growth FE model: explants grown in a steady-state permeation bioreactor."""
+
+
+@cli.command()
+@config_argument
+@out_option
+@set_option
+@click.option("--overwrite", is_flag=True, help="Delete an existing output folder first.")
+@click.option("--resume", is_flag=True, help="Continue an earlier run from its last checkpoint.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
+@_handle_errors
+def run(config, out, overrides, overwrite, resume, quiet, where):
+    """Run the whole protocol of CONFIG.
+
+    Precompression, the growth days (permeation steady state, trigger, growth), then the postgrowth
+    tests on postgrowth.days. Results go to --out or results/<name>/.
+    """
+    from cgfem.config import load_config
+    from cgfem.io.rundir import check_resume, check_run_flags, prepare_run_dir, write_resolved_config
+
+    check_run_flags(overwrite, resume)
+    cfg = load_config(config, overrides)
+    from cgfem.protocol.runner import run_experiment  # numerics load only now, before anything is written
+
+    run_dir = prepare_run_dir(out, cfg.name, overwrite=overwrite, resume=resume)
+    if resume:
+        check_resume(run_dir, cfg)
+    write_resolved_config(run_dir, cfg)
+    where["run_dir"] = run_dir
+    if not quiet:
+        click.echo(f"cgfem run {cfg.name}: {'resuming in' if resume else 'writing to'} {run_dir}")
+    run_experiment(cfg, run_dir, resume=resume, quiet=quiet)
+    if not quiet:
+        click.echo(f"done: results in {run_dir}")
+
+
+@cli.command()
+@click.argument("run_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--day", "days", type=int, multiple=True, metavar="N",
+              help="Growth day whose checkpoint is tested (repeatable) [default: postgrowth.days].")
+@set_option
+@_handle_errors
+def postgrow(run_dir, days, overrides, where):
+    """Postgrowth tests on the checkpoints of RUN_DIR.
+
+    Transfer to the CC chamber, confined compression, release and slicing, starting from
+    RUN_DIR/checkpoints/day_NNN.npz of an earlier run, with RUN_DIR/config.resolved.yaml.
+    """
+    from cgfem.config import load_config
+    from cgfem.errors import InputError
+    from cgfem.io.rundir import RESOLVED_CONFIG
+
+    path = run_dir / RESOLVED_CONFIG
+    if not path.is_file():
+        raise InputError(f"{path}: not found; RUN_DIR must be the folder of an earlier 'cgfem run'")
+    cfg = load_config(path, overrides)
+    late = [d for d in days if not 0 <= d <= cfg.protocol.growth.days]
+    if late:
+        raise InputError(f"--day {late[0]}: expected a day in 0..protocol.growth.days = {cfg.protocol.growth.days}")
+    from cgfem.protocol.runner import run_postgrowth
+
+    where["run_dir"] = run_dir
+    run_postgrowth(cfg, run_dir, days=sorted(set(days)) or None)
+
+
+@cli.command()
+@config_argument
+@set_option
+@_handle_errors
+def validate(config, overrides, where):
+    """Print the resolved CONFIG or its errors.
+
+    Prints the config with every default filled in (exit 0), or one 'error:' line per problem (exit 2).
+    """
+    from cgfem.config import dump_config, load_config
+
+    click.echo(dump_config(load_config(config, overrides)), nl=False)
+
+
+@cli.command()
+@config_argument
+@set_option
+@out_option
+@_handle_errors
+def material(config, overrides, out, where):
+    """Day-0 material point: F0c and confined compression.
+
+    Solves the collagen prestretch F0c and the drained confined compression of one homogeneous
+    element at postgrowth.cc_strains; writes material.csv to --out or results/<name>/.
+    """
+    from cgfem.config import load_config
+    from cgfem.io.rundir import default_run_dir
+
+    cfg = load_config(config, overrides)
+    from cgfem.material import write_material
+
+    out_dir = out if out is not None else default_run_dir(cfg.name)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    F0c, table = write_material(cfg, out_dir)
+    click.echo("F0c (collagen prestretch, day 0) =")
+    for row in F0c:
+        click.echo("  [" + "  ".join(f"{float(v):8.5f}" for v in row) + "]")
+    click.echo(table.to_string(index=False) if hasattr(table, "to_string") else str(table))
+    click.echo(f"wrote {out_dir / 'material.csv'}")
+
+
+@cli.command()
+@_handle_errors
+def schema(where):
+    """Print the JSON schema of the config.
+
+    Every key with its type, default, bounds and a description naming the unit and paper source.
+    """
+    import json
+
+    from cgfem.config import Config
+
+    click.echo(json.dumps(Config.model_json_schema(), indent=2))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    cli()
