@@ -156,12 +156,16 @@ class SpecimenModel:
         return NDOF_NODE * np.asarray(nodes) + comp
 
     def constraint_mask(self, *, p_fixed: str, supply_uz: bool = True, rim_radial: bool = True,
-                        drain_uz: bool = True) -> np.ndarray:
+                        drain_uz: bool = True, pin_axial_node: int | None = None) -> np.ndarray:
         """Constrained dofs: symmetry planes always; p = 0 on 'all' nodes (drained), 'drain', 'supply'
-        or 'none'; optional axial platen (supply u_z), chamber wall (u_r) and drain u_z."""
+        or 'none'; optional axial platen (supply u_z), chamber wall (u_r) and drain u_z;
+        `pin_axial_node`: fix u_z of that one node (the rigid-body axial constraint of a free disk).
+
+        Rim nodes are always rotated (dofs u_r, u_t), so on a symmetry plane their normal
+        displacement is u_t whether or not the chamber wall (u_r = 0) is imposed."""
         m = self.mesh
         mask = np.zeros(self.ndof, dtype=bool)
-        rim = set(m.nodes("outer").tolist()) if rim_radial else set()
+        rim = set(np.flatnonzero(self.rot_node).tolist())
         for name, comp in (("sym_x", 0), ("sym_y", 1)):
             nodes = m.nodes(name)
             plain = np.array([n for n in nodes if n not in rim], dtype=np.int64)
@@ -174,6 +178,8 @@ class SpecimenModel:
             mask[self.dof(m.nodes("drain"), 2)] = True
         if supply_uz:
             mask[self.dof(m.nodes("supply"), 2)] = True
+        if pin_axial_node is not None:
+            mask[self.dof(int(pin_axial_node), 2)] = True
         if p_fixed == "all":
             mask[3::4] = True
         elif p_fixed in ("drain", "supply"):

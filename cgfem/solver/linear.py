@@ -54,6 +54,10 @@ class PardisoSolver:
         self._A = A
         self.n_factorizations += 1
 
+    @property
+    def has_factorization(self) -> bool:
+        return self._A is not None
+
     def solve(self, b: np.ndarray) -> np.ndarray:
         self._ps.set_phase(33)
         x = self._ps._call_pardiso(self._A, np.asfortranarray(b.reshape(-1, 1)))
@@ -84,6 +88,10 @@ class SuperLUSolver:
             options=dict(SymmetricMode=True),
         )
         self.n_factorizations += 1
+
+    @property
+    def has_factorization(self) -> bool:
+        return self._lu is not None
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         self.n_solves += 1

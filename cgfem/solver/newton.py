@@ -19,6 +19,8 @@ class NewtonOptions:
     rtol: float = 1e-8
     atol: float = 1e-12
     max_line_search: int = 6
+    reuse_factorization: bool = True   # modified Newton: keep the factorization while it contracts
+    reuse_ratio: float = 0.2           # ... by at least this factor per iteration
 
 
 @dataclass
@@ -66,48 +68,72 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     tol_p = max(opts.rtol * max(rp0, scales.flow), opts.atol * scales.flow)
     merit = ru0 / scales.force + rp0 / scales.flow
     xk = x
+    # a factorization left by the previous solve on this pattern is tried first (modified Newton)
+    stale = opts.reuse_factorization and getattr(dm.solver, "has_factorization", False)
     for it in range(1, opts.max_iter + 1):
         ru, rp = _norms(ev.R, is_p)
         if ru <= tol_u and rp <= tol_p and it > 1:
             return xk, NewtonResult(True, it - 1, "", ru, rp, ev.min_pore, ev.worst_element,
                                     dict(assembly=t_asm, factorization=t_fac, solve=t_sol))
-        t0 = time.perf_counter()
-        dm.solver.factorize(ev.K)
-        t1 = time.perf_counter()
-        dxf = dm.solver.solve(-ev.R)
-        t2 = time.perf_counter()
-        t_fac += t1 - t0
-        t_sol += t2 - t1
-        dm.stats["factorizations"] += 1
-        dm.stats["solves"] += 1
-        if not np.all(np.isfinite(dxf)):
-            return x, NewtonResult(False, it, "singular", ru, rp, ev.min_pore, ev.worst_element)
-        dx = np.zeros(model.ndof)
-        dx[dm.free] = dxf
-        dx = model.local_to_global(dx)
-        alpha, accepted = 1.0, None
-        for _ in range(opts.max_line_search):
-            xt = xk + alpha * dx
+        step = None
+        for attempt in (0, 1):
+            if not stale:
+                t0 = time.perf_counter()
+                dm.solver.factorize(ev.K)
+                t_fac += time.perf_counter() - t0
+                dm.stats["factorizations"] += 1
             t0 = time.perf_counter()
-            evt = evaluate(xt)
-            t_asm += time.perf_counter() - t0
-            if evt.ok:
-                ru_t, rp_t = _norms(evt.R, is_p)
-                merit_t = ru_t / scales.force + rp_t / scales.flow
-                # accept full steps that do not blow up (Newton may raise the residual at first)
-                if merit_t < merit or (alpha == 1.0 and merit_t < 10.0 * merit and it <= 3):
-                    accepted = (xt, evt, merit_t)
-                    break
-            alpha *= 0.5
-        if accepted is None:
-            reason = "pore_collapse" if (evt.ok is False and evt.min_J > 0) else "line_search"
-            if evt.ok is False and evt.min_J <= 0:
-                reason = "inverted"
+            dxf = dm.solver.solve(-ev.R)
+            t_sol += time.perf_counter() - t0
+            dm.stats["solves"] += 1
+            if np.all(np.isfinite(dxf)):
+                step = _line_search(evaluate, xk, dxf, dm, model, scales, opts, merit, is_p,
+                                    it, full_newton=not stale)
+            if step is not None and step[0] is not None:
+                break
+            if not stale:
+                break
+            stale = False            # the old factorization did not help: refactor and retry
+        t_asm += step[3] if step is not None else 0.0
+        if step is None or step[0] is None:
+            evt = step[1] if step is not None else None
+            if evt is None:
+                return x, NewtonResult(False, it, "singular", ru, rp, ev.min_pore, ev.worst_element)
+            reason = "line_search"
+            if not evt.ok:
+                reason = "pore_collapse" if evt.min_J > 0 else "inverted"
             return x, NewtonResult(False, it, reason, ru, rp, evt.min_pore, evt.worst_element)
-        xk, ev, merit = accepted
+        xk, ev, merit_new = step[0], step[1], step[2]
+        stale = opts.reuse_factorization and merit_new < opts.reuse_ratio * merit
+        merit = merit_new
     ru, rp = _norms(ev.R, is_p)
     return x, NewtonResult(False, opts.max_iter, "max_iterations", ru, rp, ev.min_pore,
                            ev.worst_element)
+
+
+def _line_search(evaluate, xk, dxf, dm, model, scales, opts, merit, is_p, it, full_newton):
+    """Backtracking on the scaled residual; returns (x, evaluation, merit, assembly time) or
+    (None, last evaluation, None, time) when no step length is acceptable."""
+    dx = np.zeros(model.ndof)
+    dx[dm.free] = dxf
+    dx = model.local_to_global(dx)
+    alpha, evt, t_asm = 1.0, None, 0.0
+    for _ in range(opts.max_line_search):
+        xt = xk + alpha * dx
+        t0 = time.perf_counter()
+        evt = evaluate(xt)
+        t_asm += time.perf_counter() - t0
+        if evt.ok:
+            ru_t, rp_t = _norms(evt.R, is_p)
+            merit_t = ru_t / scales.force + rp_t / scales.flow
+            # a full Newton step may raise the residual at first; accept it unless it blows up
+            if merit_t < merit or (full_newton and alpha == 1.0 and merit_t < 10.0 * merit
+                                   and it <= 3):
+                return xt, evt, merit_t, t_asm
+        alpha *= 0.5
+        if not full_newton:
+            break                    # a stale factorization that does not descend: refactor
+    return None, evt, None, t_asm
 
 
 @dataclass
