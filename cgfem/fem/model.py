@@ -184,6 +184,9 @@ class SpecimenModel:
             mask[3::4] = True
         elif p_fixed in ("drain", "supply"):
             mask[self.dof(m.nodes(p_fixed), 3)] = True
+        elif p_fixed == "drain+supply":          # pressure-controlled permeation
+            mask[self.dof(m.nodes("drain"), 3)] = True
+            mask[self.dof(m.nodes("supply"), 3)] = True
         elif p_fixed != "none":
             raise ValueError(f"p_fixed must be all, drain, supply or none, not {p_fixed!r}")
         return mask

@@ -109,17 +109,92 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
         return xn, res
 
     history.append((0.0, x))
+    x_start = x
     x, cres = continuation(x, solve_at, sp.step_opts, progress=progress)
     stats = StepStats("permeation_steady", cres.converged, len(cres.steps), cres.newton_iterations,
                       dm.stats["factorizations"] - f0, time.perf_counter() - t0,
                       dict(velocity_fraction_reached=cres.lam))
     if not cres.converged:
+        reached = cres.lam * velocity_mm_per_s * 1e3
+        target = velocity_mm_per_s * 1e3
+        diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s)
+        if diag.max_flux_mm_per_s < velocity_mm_per_s:
+            raise NumericalError(
+                f"no steady state exists at {target:.4g} um/s: the largest steady flux this "
+                f"specimen carries is {diag.max_flux_mm_per_s * 1e3:.4g} um/s (at a pressure drop "
+                f"of {diag.pressure_at_max_MPa:.3g} MPa; {diag.reason}); flux continuation "
+                f"reached {reached:.4g} um/s", step="permeation")
         raise NumericalError(
-            f"no steady state found above {cres.lam * velocity_mm_per_s * 1e3:.4g} um/s "
-            f"(target {velocity_mm_per_s * 1e3:.4g} um/s): " + _explain(cres.failure, sp,
-                                                                          "steady permeation"),
-            step="permeation")
+            f"the solver failed at {reached:.4g} um/s (target {target:.4g} um/s) although a steady "
+            f"state exists (pressure-controlled continuation reaches "
+            f"{diag.max_flux_mm_per_s * 1e3:.4g} um/s): "
+            + _explain(cres.failure, sp, "steady permeation"), step="permeation")
     return x, stats
+
+
+@dataclass
+class FluxCapacity:
+    """Result of a pressure-controlled continuation: the flux-pressure curve of the specimen."""
+
+    max_flux_mm_per_s: float
+    pressure_at_max_MPa: float
+    reason: str
+    curve: list
+
+
+def inflow(sp, x, gs, dm) -> float:
+    """Mean inflow per supply-face area (mm/s) of a pressure-controlled steady state."""
+    ev = sp.assembler.assemble(x, dm, gs, steady=True, with_tangent=False)
+    sup = sp.mesh.nodes("supply")
+    return float(-ev.R_full[4 * sup + 3].sum() / sp.model.fdA.sum())
+
+
+def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 0.02,
+                  dp_max_MPa: float = 20.0) -> FluxCapacity:
+    """Trace the steady flux as a function of a prescribed supply pressure (drain p = 0).
+
+    Pressure control has a solution up to pore collapse even where flux control has none: if the
+    flux peaks below the target, no steady state exists at that flux (the compacting drain layer
+    throttles the flow faster than the pressure drives it). Stops at the peak, at the target, or
+    when the drain-side pores close.
+    """
+    dm = sp.model.dofmap("pressure_control", p_fixed="drain+supply")
+    sup = sp.mesh.nodes("supply")
+    scales = sp.scales(v_target_mm_per_s)
+    x = x_drained.copy()
+    P, dP = 0.0, dp0_MPa
+    curve = [(0.0, 0.0)]
+    best = (0.0, 0.0)
+    x_best = x
+    reason = "pressure limit reached"
+    while P < dp_max_MPa:
+        xt = x.copy()
+        xt.reshape(-1, 4)[sup, 3] = P + dP
+        xn, res = newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True), xt, dm, sp.model,
+                         scales, sp.newton_opts)
+        if not res.converged:
+            if dP < 1e-4 * dp0_MPa:
+                reason = ("the drain-side pores close" if res.reason == "pore_collapse"
+                          else f"pressure continuation stopped ({res.reason})")
+                break
+            dP *= 0.5
+            continue
+        x, P = xn, P + dP
+        q = inflow(sp, x, gs, dm)
+        curve.append((P, q))
+        if q > best[0]:
+            best, x_best = (q, P), x
+        if q >= v_target_mm_per_s:
+            reason = "target flux reached"
+            break
+        if q < best[0]:
+            if dP < 0.01 * dp0_MPa:
+                reason = "the flux decreases with pressure beyond this point"
+                break
+            x, P, dP = x_best, best[1], 0.25 * dP   # refine around the peak
+            continue
+        dP *= 1.5
+    return FluxCapacity(best[0], best[1], reason, curve)
 
 
 def supply_pressure(sp, x) -> float:
