@@ -191,5 +191,73 @@ def schema(where):
     click.echo(json.dumps(Config.model_json_schema(), indent=2))
 
 
+@cli.group()
+def design() -> None:
+    """Experimental-design searches by bisection over full protocol runs."""
+
+
+def _design_search(kind, config, out, overrides, tol, upper, where):
+    from cgfem.config import load_config
+    from cgfem.io.rundir import prepare_run_dir, write_resolved_config
+
+    cfg = load_config(config, overrides)
+    from cgfem import design as dz
+
+    run_dir = prepare_run_dir(out, f"{cfg.name}_design_{kind.replace('-', '_')}", overwrite=True)
+    write_resolved_config(run_dir, cfg)
+    where["run_dir"] = run_dir
+    name = "precompression_strain" if kind == "min-precompression" else "velocity_um_per_s"
+    report = lambda t: click.echo(f"  trial {t.iteration:2d}: {name} = {t.value:.4f} -> "
+                                  f"{'ok ' if t.feasible else 'no '} "
+                                  f"(days {t.days_completed}, max supply stress_zz "
+                                  f"{t.max_supply_stress_zz_MPa:+.4f} MPa, {t.wall_s:.0f} s)"
+                                  + (f" {t.reason}" if t.reason and not t.feasible else ""))
+    click.echo(f"cgfem design {kind} {cfg.name}: trials in {run_dir}")
+    if kind == "min-precompression":
+        best, trials = dz.min_precompression(cfg, run_dir, strain_hi=upper, tol=tol, report=report)
+    else:
+        best, trials = dz.max_velocity(cfg, run_dir, v_hi_um_per_s=upper, tol=tol, report=report)
+    table = dz.trials_table(trials, name)
+    csv = run_dir / f"design_{kind.replace('-', '_')}.csv"
+    table.to_csv(csv, index=False)
+    click.echo(table.drop(columns=["reason"]).to_string(index=False))
+    if best is None:
+        click.echo(f"no feasible {name} in the searched range (see {csv})")
+    else:
+        click.echo(f"result: {name} = {best:.4f} (tolerance {tol:g}); table in {csv}")
+
+
+@design.command("min-precompression")
+@config_argument
+@out_option
+@set_option
+@click.option("--tol", type=float, default=0.0025, show_default=True,
+              help="Bisection tolerance on the precompression strain (fraction).")
+@click.option("--max-strain", type=float, default=0.3, show_default=True,
+              help="Upper end of the search (fraction of specimen.height_mm).")
+@_handle_errors
+def min_precompression(config, out, overrides, tol, max_strain, where):
+    """Smallest precompression keeping the supply face in compression on every day.
+
+    Each trial runs CONFIG's whole growth protocol (no postgrowth) with
+    protocol.precompression.height_mm = specimen.height_mm (1 - strain).
+    """
+    _design_search("min-precompression", config, out, overrides, tol, max_strain, where)
+
+
+@design.command("max-velocity")
+@config_argument
+@out_option
+@set_option
+@click.option("--tol", type=float, default=0.005, show_default=True,
+              help="Bisection tolerance on the velocity (um/s).")
+@click.option("--max-velocity", "v_max", type=float, default=2.0, show_default=True,
+              help="Upper end of the search (um/s).")
+@_handle_errors
+def max_velocity(config, out, overrides, tol, v_max, where):
+    """Largest permeation velocity with a steady state on every growth day."""
+    _design_search("max-velocity", config, out, overrides, tol, v_max, where)
+
+
 if __name__ == "__main__":  # pragma: no cover
     cli()

@@ -1,0 +1,151 @@
+"""Experimental-design searches by bisection over full protocol runs (`cgfem design ...`).
+
+* `min_precompression`: the smallest precompression (strain of the day-0 height) that keeps the
+  supply face in compression (solid-matrix stress_zz < 0 at the platen) on every permeation day;
+  the paper used 14 % from "preliminary FEA".
+* `max_velocity`: the largest permeation velocity with a steady state on every day.
+
+Each trial is a complete run (precompression, every growth day, no postgrowth, no VTU) in its own
+folder under the design folder, so a search can be inspected afterwards.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from cgfem.errors import NumericalError
+
+
+@dataclass
+class Trial:
+    iteration: int
+    value: float
+    feasible: bool
+    days_completed: int
+    max_supply_stress_zz_MPa: float
+    max_pressure_drop_MPa: float
+    reason: str
+    wall_s: float
+
+
+def _trial_config(cfg, updates: dict):
+    from cgfem.config import load_config_dict
+
+    d = cfg.model_dump()
+    d["postgrowth"]["days"] = []
+    d["output"]["vtu"] = False
+    d["output"]["figures"] = False
+    for dotted, value in updates.items():
+        node = d
+        keys = dotted.split(".")
+        for k in keys[:-1]:
+            node = node[k]
+        node[keys[-1]] = value
+    return load_config_dict(d)
+
+
+def _run_trial(cfg, out: Path, updates: dict, iteration: int, value: float, feasible_fn,
+               quiet: bool) -> Trial:
+    import pandas as pd
+
+    from cgfem.protocol.runner import run_experiment
+
+    tcfg = _trial_config(cfg, updates)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    reason = ""
+    try:
+        run_experiment(tcfg, out, quiet=True, postgrowth=False)
+        ran = True
+    except NumericalError as exc:
+        ran, reason = False, str(exc)
+    daily_path = out / "tables" / "daily.csv"
+    daily = pd.read_csv(daily_path) if daily_path.exists() else pd.DataFrame(
+        columns=["day", "supply_stress_zz_MPa", "pressure_drop_MPa"])
+    ok, why = feasible_fn(ran, daily, tcfg)
+    return Trial(iteration, value, ok, len(daily),
+                 float(daily["supply_stress_zz_MPa"].max()) if len(daily) else float("nan"),
+                 float(daily["pressure_drop_MPa"].max()) if len(daily) else float("nan"),
+                 reason or why, time.perf_counter() - t0)
+
+
+def bisect(cfg, out_dir: Path, key: str, lo: float, hi: float, tol: float, feasible_fn,
+           to_value, lo_feasible_expected: bool, max_iter: int = 30, report=None) -> list[Trial]:
+    """Bisection on a scalar parameter x in [lo, hi]; feasibility must switch once in between.
+
+    `to_value(x)` maps the search variable to the config value of `key`. With
+    lo_feasible_expected=True the search returns the largest feasible x (max velocity), else the
+    smallest feasible x (min precompression)."""
+    trials: list[Trial] = []
+
+    def run(x):
+        t = _run_trial(cfg, out_dir / f"trial_{len(trials):02d}", {key: to_value(x)},
+                       len(trials), x, feasible_fn, True)
+        trials.append(t)
+        if report:
+            report(t)
+        return t.feasible
+
+    f_lo, f_hi = run(lo), run(hi)
+    if f_lo == f_hi:
+        return trials
+    a, b = lo, hi
+    for _ in range(max_iter):
+        if b - a <= tol:
+            break
+        mid = 0.5 * (a + b)
+        if run(mid) == f_lo:
+            a = mid
+        else:
+            b = mid
+    return trials
+
+
+def _supply_in_compression(ran, daily, cfg):
+    n = cfg.protocol.growth.days + 1
+    if not ran or len(daily) < n:
+        return False, "run stopped before the last day"
+    worst = float(daily["supply_stress_zz_MPa"].max())
+    if worst >= 0.0:
+        day = int(daily.loc[daily["supply_stress_zz_MPa"].idxmax(), "day"])
+        return False, f"supply face loses contact (stress_zz {worst:+.4f} MPa on day {day})"
+    return True, ""
+
+
+def _steady_every_day(ran, daily, cfg):
+    n = cfg.protocol.growth.days + 1
+    if ran and len(daily) >= n:
+        return True, ""
+    return False, f"no steady state on day {len(daily)}"
+
+
+def min_precompression(cfg, out_dir: Path, strain_hi: float = 0.3, tol: float = 0.0025,
+                       report=None) -> tuple[float | None, list[Trial]]:
+    """Smallest precompression strain (fraction of specimen.height_mm) with contact on every day."""
+    H0 = cfg.specimen.height_mm
+    trials = bisect(cfg, out_dir, "protocol.precompression.height_mm", 0.0, strain_hi, tol,
+                    _supply_in_compression, lambda s: H0 * (1.0 - s), False, report=report)
+    feas = [t.value for t in trials if t.feasible]
+    return (min(feas) if feas else None), trials
+
+
+def max_velocity(cfg, out_dir: Path, v_hi_um_per_s: float = 2.0, tol: float = 0.005,
+                 report=None) -> tuple[float | None, list[Trial]]:
+    """Largest permeation velocity (um/s) with a steady state on every growth day."""
+    trials = bisect(cfg, out_dir, "protocol.permeation.velocity_um_per_s", 0.0, v_hi_um_per_s,
+                    tol, _steady_every_day, lambda v: v, True, report=report)
+    feas = [t.value for t in trials if t.feasible]
+    return (max(feas) if feas else None), trials
+
+
+def trials_table(trials: list[Trial], value_name: str):
+    import pandas as pd
+
+    rows = [{"trial": t.iteration, value_name: t.value, "feasible": t.feasible,
+             "days_completed": t.days_completed,
+             "max_supply_stress_zz_MPa": t.max_supply_stress_zz_MPa,
+             "max_pressure_drop_MPa": t.max_pressure_drop_MPa, "reason": t.reason,
+             "wall_s": round(t.wall_s, 2)} for t in trials]
+    return pd.DataFrame(rows)
