@@ -6,7 +6,7 @@ CGFEM  := $(VENV)/bin/cgfem
 STAMP  := $(VENV)/.installed
 CONFIG ?= configs/paper_shear.yaml
 
-.PHONY: help install test verify run smoke bench clean-numba clean
+.PHONY: help install test verify run smoke paper paper-quick bench clean-numba clean
 
 help:  ## list targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -30,6 +30,12 @@ run: $(STAMP)  ## run the default paper config (CONFIG=...)
 
 smoke: $(STAMP)  ## coarse 2-day protocol, seconds
 	$(CGFEM) run configs/smoke.yaml --overwrite
+
+paper: $(STAMP)  ## reproduce the paper on the 7812-element mesh -> results/paper/REPORT.md
+	$(CGFEM) paper --out results/paper
+
+paper-quick: $(STAMP)  ## the same pipeline on a coarse mesh -> results/paper-quick
+	$(CGFEM) paper --quick --out results/paper-quick
 
 bench: $(STAMP)  ## kernel and Newton benchmarks
 	$(PY) benchmarks/kernels.py

@@ -259,5 +259,37 @@ def max_velocity(config, out, overrides, tol, v_max, where):
     _design_search("max-velocity", config, out, overrides, tol, v_max, where)
 
 
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("results/paper"),
+              show_default=True, help="Root folder of the paper runs.")
+@click.option("--configs", "configs_dir", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("configs"), show_default=True, help="Folder with the paper_*.yaml configs.")
+@click.option("--quick", is_flag=True, help="Coarse mesh (6 layers, n_radial 6): checks the pipeline.")
+@click.option("--only", multiple=True, help="Run only these runs (day0, day0_transient, permeation, "
+              "shear, day0_holmes_mow, permeation_holmes_mow, shear_holmes_mow); repeatable.")
+@click.option("--no-figures", is_flag=True, help="Skip the figures.")
+@_handle_errors
+def paper(out, configs_dir, quick, only, no_figures, where):
+    """Reproduce the paper: its five specimens, the day-20 run, figures and REPORT.md."""
+    from cgfem.paper import run_paper
+
+    where["run_dir"] = out
+    runs = run_paper(out, configs_dir, quick=quick, figures=not no_figures, only=list(only) or None,
+                     log=click.echo)
+    click.echo(f"report: {out / 'REPORT.md'}")
+    for r in runs:
+        click.echo(f"  {r.key:24s} {r.status:20s} {r.wall_s:7.0f} s")
+
+
+@cli.command()
+@click.argument("root", type=click.Path(file_okay=False, path_type=Path))
+@_handle_errors
+def report(root, where):
+    """(Re)write ROOT/REPORT.md from the tables of the paper runs in ROOT."""
+    from cgfem.report import write_report
+
+    click.echo(f"wrote {write_report(root)}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     cli()

@@ -1,0 +1,110 @@
+"""`cgfem paper`: the paper's five specimens, the extended run, figures and REPORT.md.
+
+Runs (folders under the output root, default results/paper):
+
+* ``day0``            configs/paper_day0.yaml: the day-0 verification specimen (postgrowth day 0)
+* ``day0_transient``  the same in the paper's transient mode (500 s ramp + hold), no postgrowth
+* ``permeation``      configs/paper_permeation.yaml grown to day 20 (the paper stopped converging on
+                      day 14); postgrowth on days 6 and 12 from that run's checkpoints
+* ``shear``           configs/paper_shear.yaml, 12 days, postgrowth on days 6 and 12
+* ``*_holmes_mow``    day 0 and the shear trigger with the printed Eq. (6)
+
+``quick`` uses a coarse mesh (n_thickness 6, n_radial 6) for a two-minute check of the pipeline.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from cgfem.errors import NumericalError
+
+QUICK_MESH = {"n_thickness": 6, "n_radial": 6}
+EXTENDED_DAYS = 20
+
+
+@dataclass
+class PaperRun:
+    key: str
+    config: str
+    overrides: list = field(default_factory=list)
+    postgrowth_days: list | None = None     # None: the config's own postgrowth.days
+    status: str = "not run"
+    message: str = ""
+    wall_s: float = 0.0
+
+
+def paper_runs(configs_dir: Path, quick: bool) -> list[PaperRun]:
+    c = Path(configs_dir)
+    return [
+        PaperRun("day0", str(c / "paper_day0.yaml")),
+        PaperRun("day0_transient", str(c / "paper_day0.yaml"),
+                 ["protocol.permeation.mode=transient", "postgrowth.days=[]"], []),
+        PaperRun("permeation", str(c / "paper_permeation.yaml"),
+                 [f"protocol.growth.days={EXTENDED_DAYS}"], [6, 12]),
+        PaperRun("shear", str(c / "paper_shear.yaml")),
+        PaperRun("day0_holmes_mow", str(c / "paper_day0.yaml"),
+                 ["material.permeability.law=holmes_mow"]),
+        PaperRun("permeation_holmes_mow", str(c / "paper_permeation.yaml"),
+                 ["material.permeability.law=holmes_mow"]),
+        PaperRun("shear_holmes_mow", str(c / "paper_shear.yaml"),
+                 ["material.permeability.law=holmes_mow"]),
+    ]
+
+
+def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool = False,
+              figures: bool = True, only: list[str] | None = None, log=print) -> list[PaperRun]:
+    from cgfem.config import load_config
+    from cgfem.io.rundir import prepare_run_dir, write_resolved_config
+    from cgfem.protocol.runner import run_experiment, run_postgrowth
+
+    out_root = Path(out_root)
+    out_root.mkdir(parents=True, exist_ok=True)
+    runs = paper_runs(configs_dir, quick)
+    if only:
+        runs = [r for r in runs if r.key in only]
+    for r in runs:
+        overrides = list(r.overrides) + [f"name={r.key}"]
+        if quick:
+            overrides += [f"mesh.{k}={v}" for k, v in QUICK_MESH.items()]
+        cfg = load_config(r.config, overrides)
+        pg_days = list(cfg.postgrowth.days) if r.postgrowth_days is None else r.postgrowth_days
+        run_dir = prepare_run_dir(out_root / r.key, r.key, overwrite=True)
+        write_resolved_config(run_dir, cfg)
+        t0 = time.perf_counter()
+        log(f"== {r.key}: {Path(r.config).name} {' '.join(r.overrides)}")
+        try:
+            run_experiment(cfg, run_dir, quiet=True, postgrowth=False)
+            r.status = "done"
+        except NumericalError as exc:
+            r.status, r.message = "numerical_failure", str(exc)
+            log(f"   stopped: {exc}")
+        done_pg = [d for d in pg_days if (run_dir / "checkpoints" / f"day_{d:03d}.npz").exists()
+                   and (r.status == "done" or d < _days_completed(run_dir))]
+        if done_pg:
+            try:
+                run_postgrowth(cfg, run_dir, done_pg)
+            except NumericalError as exc:
+                r.status, r.message = "postgrowth_failure", str(exc)
+                log(f"   postgrowth stopped: {exc}")
+        if figures:
+            try:
+                from cgfem.io.plots import plot_run
+
+                plot_run(run_dir)
+            except ImportError:
+                pass
+        r.wall_s = time.perf_counter() - t0
+        log(f"   {r.status} in {r.wall_s:.0f} s")
+    from cgfem.report import write_report
+
+    write_report(out_root, runs)
+    return runs
+
+
+def _days_completed(run_dir: Path) -> int:
+    import pandas as pd
+
+    p = run_dir / "tables" / "daily.csv"
+    return len(pd.read_csv(p)) if p.exists() else 0

@@ -1,0 +1,202 @@
+"""results/paper/REPORT.md: every quantitative statement of the paper's Results and Discussion,
+the paper's value, ours (exponential law and the printed Eq. 6 = holmes_mow), and the difference.
+
+The paper's values here are the published numbers being compared with; nothing in the code or the
+tests uses them as inputs or expected values.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+TRIGGER_MPA = 0.07
+
+
+def _read(run_dir: Path, table: str):
+    import pandas as pd
+
+    p = Path(run_dir) / "tables" / f"{table}.csv"
+    return pd.read_csv(p) if p.exists() else None
+
+
+def _val(df, day, col, **eq):
+    if df is None:
+        return None
+    sel = df[df["day"] == day]
+    for k, v in eq.items():
+        sel = sel[sel[k] == v]
+    return float(sel[col].iloc[0]) if len(sel) else None
+
+
+class Runs:
+    """Tables of the paper runs, by key and law."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+
+    def t(self, key, table):
+        return _read(self.root / key, table)
+
+
+def _fmt(v, digits=3):
+    if v is None:
+        return "n/a"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e4):
+        return f"{v:.{digits}e}"
+    return f"{v:.{digits}g}"
+
+
+def _rel(ours, paper):
+    if not isinstance(ours, (int, float)) or isinstance(ours, bool) or ours is None:
+        return ""
+    if not isinstance(paper, (int, float)) or isinstance(paper, bool) or paper == 0:
+        return ""
+    return f"{(ours - paper) / abs(paper):+.1%}"
+
+
+def _pct(a, b):
+    if a is None or b is None or b == 0:
+        return None
+    return 100.0 * (a / b - 1.0)
+
+
+def measures(R: Runs, suffix: str = "") -> dict:
+    """All compared quantities of one law (suffix '' exponential, '_holmes_mow')."""
+    m = {}
+    sh_d, pe_d = R.t("shear" + suffix, "daily"), R.t("permeation" + suffix, "daily")
+    sh_p = R.t("shear" + suffix, "profiles")
+    day0_sl, day0_rel = R.t("day0" + suffix, "slices"), R.t("day0" + suffix, "release")
+    m["dp0"] = _val(sh_d, 0, "pressure_drop_MPa")
+    m["dp12"] = _val(sh_d, 12, "pressure_drop_MPa")
+    if sh_p is not None and len(sh_p):
+        counts = sh_p.groupby("day").apply(lambda g: int((g["tresca_MPa"] > TRIGGER_MPA).sum()),
+                                           include_groups=False)
+        m["rows0"] = int(counts.get(0, 0))
+        m["rows_range"] = f"{counts.min()}-{counts.max()} (days {counts.index.min()}-{counts.index.max()})"
+        first_rows = sh_p[sh_p["day"] == 0].sort_values("layer")
+        above = first_rows[first_rows["tresca_MPa"] > TRIGGER_MPA]["layer"].tolist()
+        m["rows_adjacent_drain"] = above == list(range(1, len(above) + 1))
+    for key, d in (("shear", sh_d), ("permeation", pe_d)):
+        if d is not None and len(d):
+            upto = d[d["day"] <= 12]
+            m[f"contact_{key}"] = bool((upto["supply_stress_zz_MPa"] < 0).all())
+            m[f"supply_max_{key}"] = float(upto["supply_stress_zz_MPa"].max())
+    # confined compression
+    cases, minima = 0, 0
+    for key in ("day0", "shear", "permeation"):
+        sl = R.t(key + suffix, "slices")
+        if sl is None:
+            continue
+        cols = [c for c in sl.columns if c.startswith("H_A_") and c.endswith("_MPa")]
+        for _, row in sl.iterrows():
+            vals = [row[c] for c in cols]
+            if all(isinstance(v, float) and math.isfinite(v) for v in vals) and len(vals) == 3:
+                cases += 1
+                minima += int(vals.index(min(vals)) == 1)
+    m["ha_min30"] = f"{minima} of {cases}" if cases else None
+    sh_sl, pe_sl = R.t("shear" + suffix, "slices"), R.t("permeation" + suffix, "slices")
+    for s in ("S", "M", "D", "total"):
+        m[f"ha30_shear_{s}"] = _val(sh_sl, 12, "H_A_30_MPa", slice=s)
+    if m.get("ha30_shear_D") is not None:
+        others = [m[f"ha30_shear_{s}"] for s in ("S", "M")]
+        m["drain_highest"] = all(m["ha30_shear_D"] > o for o in others)
+        m["sm_equal"] = _pct(m["ha30_shear_M"], m["ha30_shear_S"])
+    k00 = _val(day0_sl, 0, "k0_m2_per_Pa_s", slice="total")
+    m["k0_day0"] = k00
+    for key, sl in (("perm", pe_sl), ("shear", sh_sl)):
+        k12 = _val(sl, 12, "k0_m2_per_Pa_s", slice="total")
+        m[f"k0_ratio_{key}"] = (k12 / k00) if (k12 is not None and k00) else None
+        m[f"M_{key}"] = _val(sl, 12, "M", slice="total")
+    for s in ("S", "M", "D"):
+        m[f"M_shear_{s}"] = _val(sh_sl, 12, "M", slice=s)
+    # release
+    h0 = _val(day0_rel, 0, "height_mm")
+    d0 = _val(day0_rel, 0, "diameter_mm")
+    for key in ("perm", "shear"):
+        rel = R.t(("permeation" if key == "perm" else "shear") + suffix, "release")
+        m[f"dh_{key}"] = _pct(_val(rel, 12, "height_mm"), h0)
+        m[f"dd_{key}"] = _pct(_val(rel, 12, "diameter_mm"), d0)
+        m[f"lift_{key}"] = _val(rel, 12, "edge_lift_um")
+    if m.get("dh_perm") is not None and m.get("dh_shear") is not None:
+        m["perm_taller_wider"] = bool(m["dh_perm"] > m["dh_shear"] and m["dd_perm"] > m["dd_shear"])
+    # biochemistry (total slice), relative to the day-0 specimen
+    for key, sl in (("perm", pe_sl), ("shear", sh_sl)):
+        for q in ("gag_per_wwi", "col_per_wwi", "gag_per_wwf", "col_per_wwf"):
+            m[f"{q}_{key}"] = _pct(_val(sl, 12, q, slice="total"), _val(day0_sl, 0, q, slice="total"))
+    for q in ("gag_per_wwi", "col_per_wwi"):
+        m[f"DS_{q}"] = _pct(_val(sh_sl, 12, q, slice="D"), _val(sh_sl, 12, q, slice="S"))
+    if pe_d is not None and len(pe_d):
+        m["last_steady_day"] = int(pe_d["day"].max())
+    return m
+
+
+# (label, paper value, key in measures, unit)
+ROWS = [
+    ("Pressure drop, day 0 (shear)", 0.29, "dp0", "MPa"),
+    ("Pressure drop, day 12 (shear)", 0.54, "dp12", "MPa"),
+    ("Rows above the Tresca trigger (0.07 MPa), day 0", 3, "rows0", "rows"),
+    ("Rows above the trigger, all days", "3 (stationary)", "rows_range", ""),
+    ("Stimulated rows adjacent to the drain", True, "rows_adjacent_drain", ""),
+    ("Supply face in compression every day (shear)", True, "contact_shear", ""),
+    ("Supply face in compression every day (permeation)", True, "contact_permeation", ""),
+    ("Largest supply-face stress_zz, days 0-12 (shear)", "small compressive", "supply_max_shear", "MPa"),
+    ("H_A minimum at 30% strain (cases)", "every case", "ha_min30", ""),
+    ("Shear day 12: drain slice has the highest H_A", True, "drain_highest", ""),
+    ("Shear day 12: H_A(M) vs H_A(S) at 30%", "equal", "sm_equal", "%"),
+    ("k0 day 12 / day 0 (permeation)", "< 1", "k0_ratio_perm", ""),
+    ("k0 day 12 / day 0 (shear)", "< 1", "k0_ratio_shear", ""),
+    ("M, permeation trigger (day 12)", 8.69, "M_perm", ""),
+    ("M, shear trigger (day 12)", 8.74, "M_shear", ""),
+    ("M, shear-S", 8.78, "M_shear_S", ""),
+    ("M, shear-M", 8.78, "M_shear_M", ""),
+    ("M, shear-D", 8.67, "M_shear_D", ""),
+    ("Height change, permeation (day 12)", "increase", "dh_perm", "%"),
+    ("Height change, shear (day 12)", "increase", "dh_shear", "%"),
+    ("Diameter change, permeation (day 12)", "increase", "dd_perm", "%"),
+    ("Diameter change, shear (day 12)", "increase", "dd_shear", "%"),
+    ("Permeation specimen taller and wider than shear", True, "perm_taller_wider", ""),
+    ("Edge lift, shear (day 12; + = edges toward supply)", 47, "lift_shear", "um"),
+    ("Edge lift, permeation (day 12)", "~0 (homogeneous)", "lift_perm", "um"),
+    ("GAG content change GAG/WWI, permeation", 61, "gag_per_wwi_perm", "%"),
+    ("GAG content change, shear", 40, "gag_per_wwi_shear", "%"),
+    ("COL content change COL/WWI, permeation", 7, "col_per_wwi_perm", "%"),
+    ("COL content change, shear", 6, "col_per_wwi_shear", "%"),
+    ("GAG concentration change GAG/WWF, permeation", 37, "gag_per_wwf_perm", "%"),
+    ("COL concentration change COL/WWF, permeation", "decrease", "col_per_wwf_perm", "%"),
+    ("COL concentration change, shear", "decrease", "col_per_wwf_shear", "%"),
+    ("Shear: GAG content drain vs supply slice", 6.6, "DS_gag_per_wwi", "%"),
+    ("Shear: COL content drain vs supply slice", 2.6, "DS_col_per_wwi", "%"),
+    ("Permeation trigger: last day with a steady state", 13, "last_steady_day", "day"),
+]
+
+
+def report_markdown(root: Path, runs=None, notes: dict | None = None) -> str:
+    R = Runs(root)
+    ex, hm = measures(R, ""), measures(R, "_holmes_mow")
+    notes = notes or {}
+    lines = ["| quantity | unit | paper | cgfem, exponential | rel. diff. | cgfem, holmes_mow (Eq. 6) "
+             "| note |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, paper, key, unit in ROWS:
+        ours, theirs = ex.get(key), hm.get(key)
+        lines.append(f"| {label} | {unit} | {_fmt(paper)} | {_fmt(ours)} | {_rel(ours, paper)} | "
+                     f"{_fmt(theirs)} | {notes.get(key, '')} |")
+    out = ["# cgfem vs the paper (Ficklin, Davol, Klisch 2009, DOI 10.1115/1.3049856)", "",
+           "Generated by `cgfem paper` from the run folders beside this file; regenerate with "
+           "`make paper`. 'n/a' = the run or table does not exist (e.g. no steady state).", ""]
+    out += lines
+    if runs:
+        out += ["", "## Runs", "", "| run | status | wall time (s) | message |", "| --- | --- | --- | --- |"]
+        for r in runs:
+            out.append(f"| {r.key} | {r.status} | {r.wall_s:.0f} | {r.message[:300]} |")
+    return "\n".join(out) + "\n"
+
+
+def write_report(root: Path, runs=None, notes=None) -> Path:
+    path = Path(root) / "REPORT.md"
+    path.write_text(report_markdown(root, runs, notes))
+    return path
