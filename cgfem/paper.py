@@ -89,12 +89,9 @@ def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool =
                 r.status, r.message = "postgrowth_failure", str(exc)
                 log(f"   postgrowth stopped: {exc}")
         if figures:
-            try:
-                from cgfem.io.plots import plot_run
+            from cgfem.protocol.runner import draw_figures
 
-                plot_run(run_dir)
-            except ImportError:
-                pass
+            draw_figures(run_dir, log)
         r.wall_s = time.perf_counter() - t0
         log(f"   {r.status} in {r.wall_s:.0f} s")
     from cgfem.report import write_report

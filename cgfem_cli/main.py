@@ -291,5 +291,9 @@ def report(root, where):
     click.echo(f"wrote {write_report(root)}")
 
 
+from cgfem_cli.plot_cmd import plot  # noqa: E402  (defined in its own module)
+
+cli.add_command(plot)
+
 if __name__ == "__main__":  # pragma: no cover
     cli()

@@ -303,10 +303,30 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
         except NumericalError as exc:
             status, failure = "numerical_failure", exc
         ctx.timers.postgrowth += time.perf_counter() - t0
+    if cfg.output.figures and ctx.daily:
+        t0 = time.perf_counter()
+        draw_figures(run_dir, progress.log)
+        ctx.timers.io += time.perf_counter() - t0
     info = _finish(ctx, cfg, t_start, status, failure, write_run_json)
     if failure is not None:
         raise failure
     return info
+
+
+def draw_figures(run_dir, log=None) -> None:
+    """figures/*.png from the tables; a plotting problem never changes a run's outcome."""
+    from cgfem.errors import CgfemError
+
+    try:
+        from cgfem.io.plots import plot_run
+
+        res = plot_run(run_dir)
+    except (CgfemError, ImportError, ValueError, OSError) as exc:
+        if log:
+            log(f"figures skipped: {exc}")
+        return
+    if log and getattr(res, "skipped", None):
+        log(f"figures: skipped {', '.join(str(s) for s in res.skipped)}")
 
 
 def _finish(ctx, cfg, t_start, status, failure, write_run_json):
@@ -338,4 +358,7 @@ def run_postgrowth(cfg, run_dir, days=None):
     for d in days:
         if not checkpoint_path(run_dir, d).exists():
             raise InputError(f"{checkpoint_path(run_dir, d)}: no checkpoint for day {d}")
-    return run_postgrowth_days(cfg, Path(run_dir), days)
+    out = run_postgrowth_days(cfg, Path(run_dir), days)
+    if cfg.output.figures:
+        draw_figures(run_dir)
+    return out
