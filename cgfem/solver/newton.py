@@ -67,6 +67,7 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     tol_u = max(opts.rtol * max(ru0, scales.force), opts.atol * scales.force)
     tol_p = max(opts.rtol * max(rp0, scales.flow), opts.atol * scales.flow)
     merit = ru0 / scales.force + rp0 / scales.flow
+    merit_tol = tol_u / scales.force + tol_p / scales.flow
     xk = x
     # a factorization left by the previous solve on this pattern is tried first (modified Newton)
     stale = opts.reuse_factorization and getattr(dm.solver, "has_factorization", False)
@@ -104,11 +105,21 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
                 reason = "pore_collapse" if evt.min_J > 0 else "inverted"
             return x, NewtonResult(False, it, reason, ru, rp, evt.min_pore, evt.worst_element)
         xk, ev, merit_new = step[0], step[1], step[2]
-        stale = opts.reuse_factorization and merit_new < opts.reuse_ratio * merit
+        stale = opts.reuse_factorization and _keep_factorization(merit, merit_new, merit_tol,
+                                                                 opts.reuse_ratio)
         merit = merit_new
     ru, rp = _norms(ev.R, is_p)
     return x, NewtonResult(False, opts.max_iter, "max_iterations", ru, rp, ev.min_pore,
                            ev.worst_element)
+
+
+def _keep_factorization(merit, merit_new, merit_tol, ratio, max_stale_iterations=3) -> bool:
+    """Reuse the factorization if it contracts fast enough to converge within a few solves
+    (a linear rate rho needs log(tol/r)/log(rho) more iterations; full Newton needs ~2)."""
+    rho = merit_new / max(merit, 1e-300)
+    if rho >= ratio or merit_new <= merit_tol:
+        return rho < ratio
+    return np.log(merit_tol / merit_new) / np.log(rho) <= max_stale_iterations
 
 
 def _line_search(evaluate, xk, dxf, dm, model, scales, opts, merit, is_p, it, full_newton):
