@@ -7,7 +7,12 @@ Runs (folders under the output root, default results/paper):
 * ``permeation``      configs/paper_permeation.yaml grown to day 20 (the paper stopped converging on
                       day 14); postgrowth on days 6 and 12 from that run's checkpoints
 * ``shear``           configs/paper_shear.yaml, 12 days, postgrowth on days 6 and 12
-* ``*_holmes_mow``    day 0 and the shear trigger with the printed Eq. (6)
+* ``day0_holmes_mow``  day 0 with the printed Eq. (6) on the paper mesh (no steady state exists
+                      there at 0.5 um/s)
+* ``permeation_holmes_mow``, ``shear_holmes_mow``  both triggers with Eq. (6) on a column mesh fine
+                      enough through the thickness (48 layers) to carry 0.5 um/s on day 0; the
+                      confined specimen with the radius held is radially uniform, so a narrow radial
+                      mesh changes nothing until the release
 
 ``quick`` uses a coarse mesh (n_thickness 6, n_radial 6) for a two-minute check of the pipeline.
 """
@@ -21,6 +26,8 @@ from pathlib import Path
 from cgfem.errors import NumericalError
 
 QUICK_MESH = {"n_thickness": 6, "n_radial": 6}
+FINE_COLUMN = {"n_thickness": 48, "n_radial": 4}
+QUICK_COLUMN = {"n_thickness": 24, "n_radial": 2}
 EXTENDED_DAYS = 20
 
 
@@ -30,6 +37,8 @@ class PaperRun:
     config: str
     overrides: list = field(default_factory=list)
     postgrowth_days: list | None = None     # None: the config's own postgrowth.days
+    mesh: dict | None = None                # mesh overrides (full run)
+    quick_mesh: dict | None = None          # mesh overrides (quick run)
     status: str = "not run"
     message: str = ""
     wall_s: float = 0.0
@@ -47,9 +56,9 @@ def paper_runs(configs_dir: Path, quick: bool) -> list[PaperRun]:
         PaperRun("day0_holmes_mow", str(c / "paper_day0.yaml"),
                  ["material.permeability.law=holmes_mow"]),
         PaperRun("permeation_holmes_mow", str(c / "paper_permeation.yaml"),
-                 ["material.permeability.law=holmes_mow"]),
+                 ["material.permeability.law=holmes_mow"], mesh=FINE_COLUMN, quick_mesh=QUICK_COLUMN),
         PaperRun("shear_holmes_mow", str(c / "paper_shear.yaml"),
-                 ["material.permeability.law=holmes_mow"]),
+                 ["material.permeability.law=holmes_mow"], mesh=FINE_COLUMN, quick_mesh=QUICK_COLUMN),
     ]
 
 
@@ -66,8 +75,8 @@ def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool =
         runs = [r for r in runs if r.key in only]
     for r in runs:
         overrides = list(r.overrides) + [f"name={r.key}"]
-        if quick:
-            overrides += [f"mesh.{k}={v}" for k, v in QUICK_MESH.items()]
+        mesh = (r.quick_mesh or QUICK_MESH) if quick else (r.mesh or {})
+        overrides += [f"mesh.{k}={v}" for k, v in mesh.items()]
         cfg = load_config(r.config, overrides)
         pg_days = list(cfg.postgrowth.days) if r.postgrowth_days is None else r.postgrowth_days
         run_dir = prepare_run_dir(out_root / r.key, r.key, overwrite=True)

@@ -131,13 +131,27 @@ def measures(R: Runs, suffix: str = "") -> dict:
     for q in ("gag_per_wwi", "col_per_wwi"):
         m[f"DS_{q}"] = _pct(_val(sh_sl, 12, q, slice="D"), _val(sh_sl, 12, q, slice="S"))
     if pe_d is not None and len(pe_d):
-        m["last_steady_day"] = int(pe_d["day"].max())
+        import json
+
+        last = int(pe_d["day"].max())
+        info = Path(R.root / ("permeation" + suffix) / "run.json")
+        status = json.loads(info.read_text()).get("status") if info.exists() else None
+        m["last_steady_day"] = last if status != "done" else f">= {last} (no failure up to day {last})"
+    tr = R.t("day0_transient" + suffix, "daily")
+    st = R.t("day0" + suffix, "daily")
+    m["dp0_steady"] = _val(st, 0, "pressure_drop_MPa")
+    m["dp0_transient"] = _val(tr, 0, "pressure_drop_MPa")
+    if m["dp0_steady"] and m["dp0_transient"]:
+        m["modes_agree"] = f"{abs(m['dp0_transient'] / m['dp0_steady'] - 1):.1e}"
     return m
 
 
 # (label, paper value, key in measures, unit)
 ROWS = [
     ("Pressure drop, day 0 (shear)", 0.29, "dp0", "MPa"),
+    ("Pressure drop, day 0, steady mode (day-0 specimen)", 0.29, "dp0_steady", "MPa"),
+    ("Pressure drop, day 0, 500 s ramp + hold", 0.29, "dp0_transient", "MPa"),
+    ("Transient vs steady day-0 pressure drop (relative)", "-", "modes_agree", ""),
     ("Pressure drop, day 12 (shear)", 0.54, "dp12", "MPa"),
     ("Rows above the Tresca trigger (0.07 MPa), day 0", 3, "rows0", "rows"),
     ("Rows above the trigger, all days", "3 (stationary)", "rows_range", ""),

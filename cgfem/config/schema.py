@@ -215,6 +215,9 @@ TABLE1 = {  # mass growth functions c^alpha (% of current mass per day), Table 1
 }
 
 
+TABLE1_SHEAR_STIMULATED = {"pg": 3.35, "col": 0.59}  # Table 1, shear trigger, stimulated
+
+
 class Rates(_Section):
     pg: float = Field(gt=-100, description="PG (GAG) mass growth function c^p (%/day), Table 1")
     col: float = Field(gt=-100, description="COL mass growth function c^c (%/day), Table 1")
@@ -238,6 +241,27 @@ class Growth(_Section):
         "taylor", description="taylor: dF_g = (1 + c dt)^(1/3) I, Eq. (18); exp: exp(c dt)^(1/3) I, Eq. (9)")
     trigger: Trigger = Trigger()
     rates_percent_per_day: RatesPercentPerDay = RatesPercentPerDay()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _stimulated_defaults_of_the_trigger(cls, data: Any) -> Any:
+        """Table 1 gives different stimulated rates per trigger: the shear (tresca) trigger's
+        3.35/0.59 %/day fill in what a tresca config leaves out (the permeation trigger's 4.02/0.53
+        otherwise)."""
+        if not isinstance(data, dict):
+            return data
+        trig = data.get("trigger")
+        kind = trig.get("kind") if isinstance(trig, dict) else getattr(trig, "kind", None)
+        if kind != "tresca":
+            return data
+        rates = data.get("rates_percent_per_day", {})
+        if not isinstance(rates, dict):
+            return data
+        stim = rates.get("stimulated", {})
+        if not isinstance(stim, dict):
+            return data
+        rates = {**rates, "stimulated": {**TABLE1_SHEAR_STIMULATED, **stim}}
+        return {**data, "rates_percent_per_day": rates}
 
     @model_validator(mode="after")
     def _taylor_increment_positive(self) -> Growth:

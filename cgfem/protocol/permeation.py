@@ -230,7 +230,7 @@ def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt
         scales = sp.scales(velocity_mm_per_s, dt)
         ev = lambda y: asm.assemble(y, dm, gs, steady=False, velocity=v, Jn=Jn, dt=dt,
                                     current_area=current_area)
-        xn, res = newton(ev, x, dm, model, scales, sp.newton_opts)
+        xn, res = newton(ev, x, dm, model, scales, sp.newton_opts, allow_stale_start=True)
         nit += res.iterations
         if not res.converged:
             dt *= opts.cutback

@@ -60,16 +60,26 @@ def checkpoint_path(run_dir: Path, day: int) -> Path:
     return Path(run_dir) / "checkpoints" / f"day_{day:03d}.npz"
 
 
-def save_checkpoint(run_dir: Path, state: DayState, cfg) -> Path:
+def save_checkpoint(run_dir: Path, state: DayState, cfg, warm=None) -> Path:
+    """`warm`: (yesterday's permeation state, its drained base), the Newton start of the next
+    day's steady solve, so that a resumed run repeats an uninterrupted one exactly."""
     from cgfem.config import config_hash
 
     path = checkpoint_path(run_dir, state.day)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp.npz")
+    extra = {} if warm is None else {"warm_x": warm[0], "warm_base": warm[1]}
     np.savez(tmp, version=CHECKPOINT_VERSION, day=state.day, x=state.x,
-             config_hash=np.array(config_hash(cfg)), **state.growth.to_arrays())
+             config_hash=np.array(config_hash(cfg)), **extra, **state.growth.to_arrays())
     tmp.replace(path)
     return path
+
+
+def load_warm_start(path: Path):
+    with np.load(path, allow_pickle=False) as z:
+        if "warm_x" in z.files:
+            return np.array(z["warm_x"]), np.array(z["warm_base"])
+    return None, None
 
 
 def load_checkpoint(path: Path, nel: int, ndof: int) -> DayState:
@@ -86,6 +96,19 @@ def load_checkpoint(path: Path, nel: int, ndof: int) -> DayState:
 def last_checkpoint(run_dir: Path) -> Path | None:
     found = sorted((Path(run_dir) / "checkpoints").glob("day_[0-9][0-9][0-9].npz"))
     return found[-1] if found else None
+
+
+def set_threads(n: int) -> None:
+    """`solver.threads` for numba's kernels and the BLAS/MKL pools (PARDISO)."""
+    import numba
+
+    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(int(n))
+    except Exception:  # no controllable pool: nothing to limit
+        pass
 
 
 # ------------------------------------------------------------------------------------ the run
@@ -246,6 +269,7 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
     t_start = time.perf_counter()
     run_dir = Path(run_dir)
     n_days = cfg.protocol.growth.days
+    set_threads(cfg.solver.threads)
     progress = Progress(quiet, n_days)
     sp = build_specimen(cfg)
     ctx = RunContext(cfg, run_dir, sp, Densities.from_config(cfg), progress)
@@ -255,6 +279,9 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
         if path is None:
             raise InputError(f"{run_dir}: no checkpoint to resume from")
         state = load_checkpoint(path, sp.model.nel, sp.model.ndof)
+        if state.day > n_days:
+            raise InputError(f"{path.name} holds {state.day} growth increments, more than "
+                             f"protocol.growth.days = {n_days}; resume with at least that many days")
         ctx.daily = [r for r in read_csv_rows(run_dir / "tables" / "daily.csv") if r["day"] < state.day]
         ctx.profiles = [r for r in read_csv_rows(run_dir / "tables" / "profiles.csv")
                         if r["day"] < state.day]
@@ -265,6 +292,8 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
         save_checkpoint(run_dir, state, cfg)
     status, failure = "done", None
     warm = None
+    if resume:
+        warm, ctx._warm_base = load_warm_start(path)
     try:
         while state.day <= n_days:
             t_day = time.perf_counter()
@@ -283,7 +312,7 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
                 break
             warm, ctx._warm_base = x_perm, state.x
             state = grow_and_reequilibrate(ctx, state, stim)
-            save_checkpoint(run_dir, state, cfg)
+            save_checkpoint(run_dir, state, cfg, warm=(warm, ctx._warm_base))
             progress.day_times.append(time.perf_counter() - t_day)
     except NumericalError as exc:
         status, failure = "numerical_failure", exc

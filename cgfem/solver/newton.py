@@ -50,9 +50,12 @@ def _norms(R, is_p):
 
 
 def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
-           opts: NewtonOptions) -> tuple[np.ndarray, NewtonResult]:
+           opts: NewtonOptions, allow_stale_start: bool = False) -> tuple[np.ndarray, NewtonResult]:
     """Solve R(x) = 0 on the free dofs of `dm`; `evaluate(x)` returns an assembly Evaluation.
 
+    `allow_stale_start`: begin with the factorization the previous solve on this pattern left
+    (time stepping); otherwise each call starts with a fresh factorization, so that a result does
+    not depend on what was solved before (a resumed run repeats an uninterrupted one exactly).
     Returns the final x (the input x unchanged when not converged) and the result record.
     """
     t_asm = t_fac = t_sol = 0.0
@@ -70,7 +73,8 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     merit_tol = tol_u / scales.force + tol_p / scales.flow
     xk = x
     # a factorization left by the previous solve on this pattern is tried first (modified Newton)
-    stale = opts.reuse_factorization and getattr(dm.solver, "has_factorization", False)
+    stale = (allow_stale_start and opts.reuse_factorization
+             and getattr(dm.solver, "has_factorization", False))
     for it in range(1, opts.max_iter + 1):
         ru, rp = _norms(ev.R, is_p)
         if ru <= tol_u and rp <= tol_p and it > 1:
