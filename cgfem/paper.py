@@ -103,10 +103,46 @@ def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool =
             draw_figures(run_dir, log)
         r.wall_s = time.perf_counter() - t0
         log(f"   {r.status} in {r.wall_s:.0f} s")
+    perm = next((r for r in runs if r.key == "permeation"), None)
+    if perm is not None and perm.status in ("done", "postgrowth_failure", "numerical_failure"):
+        log("== permeation: flux capacity of the grown specimen (pressure-controlled continuation)")
+        t0 = time.perf_counter()
+        rows = capacity_table(out_root / "permeation", log=log)
+        log(f"   {len(rows)} days in {time.perf_counter() - t0:.0f} s")
     from cgfem.report import write_report
 
     write_report(out_root, runs)
     return runs
+
+
+def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
+    """Largest steady flux of the bioreactor specimen on chosen days (from the checkpoints):
+    tables/capacity.csv with day, max_flux_um_per_s, pressure_at_max_MPa, limited_by."""
+    import numpy as np
+
+    from cgfem.config import load_config
+    from cgfem.growth.state import Densities
+    from cgfem.io.tables import write_csv
+    from cgfem.protocol.permeation import flux_capacity
+    from cgfem.protocol.runner import checkpoint_path, load_checkpoint
+    from cgfem.protocol.specimen import build_specimen
+
+    run_dir = Path(run_dir)
+    cfg = load_config(run_dir / "config.resolved.yaml")
+    last = max(int(p.stem[4:]) for p in (run_dir / "checkpoints").glob("day_*.npz"))
+    days = days if days is not None else sorted({0, last // 2, last})
+    sp = build_specimen(cfg)
+    rho = Densities.from_config(cfg)
+    rows = []
+    for d in days:
+        st = load_checkpoint(checkpoint_path(run_dir, d), sp.model.nel, sp.model.ndof)
+        fc = flux_capacity(sp, st.x, st.growth.mechanics(rho), 10.0e-3)
+        rows.append({"day": d, "max_flux_um_per_s": fc.max_flux_mm_per_s * 1e3,
+                     "pressure_at_max_MPa": fc.pressure_at_max_MPa, "limited_by": fc.reason})
+        log(f"   day {d}: largest steady flux {fc.max_flux_mm_per_s * 1e3:.3f} um/s "
+            f"at {fc.pressure_at_max_MPa:.3f} MPa ({fc.reason})")
+        write_csv(run_dir / "tables" / "capacity.csv", rows)
+    return rows
 
 
 def _days_completed(run_dir: Path) -> int:

@@ -77,6 +77,8 @@ def measures(R: Runs, suffix: str = "") -> dict:
         counts = sh_p.groupby("day").apply(lambda g: int((g["tresca_MPa"] > TRIGGER_MPA).sum()),
                                            include_groups=False)
         m["rows0"] = int(counts.get(0, 0))
+        L = sh_p[sh_p["day"] == 0]["layer"].max()
+        m["zone_depth"] = m["rows0"] * 0.29 / L if L else None
         m["rows_range"] = f"{counts.min()}-{counts.max()} (days {counts.index.min()}-{counts.index.max()})"
         first_rows = sh_p[sh_p["day"] == 0].sort_values("layer")
         above = first_rows[first_rows["tresca_MPa"] > TRIGGER_MPA]["layer"].tolist()
@@ -137,6 +139,10 @@ def measures(R: Runs, suffix: str = "") -> dict:
         info = Path(R.root / ("permeation" + suffix) / "run.json")
         status = json.loads(info.read_text()).get("status") if info.exists() else None
         m["last_steady_day"] = last if status != "done" else f">= {last} (no failure up to day {last})"
+    cap = R.t("permeation" + suffix, "capacity")
+    if cap is not None and len(cap):
+        m["capacity"] = "; ".join(f"day {int(r.day)}: {r.max_flux_um_per_s:.2f} um/s"
+                                  for r in cap.itertuples())
     tr = R.t("day0_transient" + suffix, "daily")
     st = R.t("day0" + suffix, "daily")
     m["dp0_steady"] = _val(st, 0, "pressure_drop_MPa")
@@ -154,6 +160,7 @@ ROWS = [
     ("Transient vs steady day-0 pressure drop (relative)", "-", "modes_agree", ""),
     ("Pressure drop, day 12 (shear)", 0.54, "dp12", "MPa"),
     ("Rows above the Tresca trigger (0.07 MPa), day 0", 3, "rows0", "rows"),
+    ("Depth of the stimulated zone, day 0 (reference mm)", "3 x 0.0242", "zone_depth", "mm"),
     ("Rows above the trigger, all days", "3 (stationary)", "rows_range", ""),
     ("Stimulated rows adjacent to the drain", True, "rows_adjacent_drain", ""),
     ("Supply face in compression every day (shear)", True, "contact_shear", ""),
@@ -186,17 +193,72 @@ ROWS = [
     ("Shear: GAG content drain vs supply slice", 6.6, "DS_gag_per_wwi", "%"),
     ("Shear: COL content drain vs supply slice", 2.6, "DS_col_per_wwi", "%"),
     ("Permeation trigger: last day with a steady state", 13, "last_steady_day", "day"),
+    ("Permeation trigger: largest steady flux of the specimen", "-", "capacity", "um/s"),
 ]
+
+
+# One-line reasons for the differences, each from a measurement (docs/verification_*.md, tests).
+NOTES = {
+    "dp0": "mesh: the exact 1D solution of the same model is 0.2947 MPa (-1.6 % from the paper); "
+           "the 12-layer FE is +2.5 % above it (24 layers: +0.56 %, second order)",
+    "dp0_transient": "the ramp + hold ends on the direct steady state (next row)",
+    "dp12": "the exact 1D day loop gives ~0.580 MPa (FE +2.5-2.9 % each day at 12 layers); the rest "
+            "(+7 % vs the paper) is not discretisation",
+    "rows_range": "row 3 sits at 0.069-0.071 MPa, on the threshold, and toggles (on 5 of 12 days), "
+                  "in the exact 1D model too",
+    "rows0": "holmes_mow column: 48-layer column mesh, so rows are 4x thinner",
+    "sm_equal": "S and M are unstimulated alike; only D differs",
+    "M_shear_D": "same ordering as the paper (D lowest); M' = M (1+e0')/(1+e0) from the slice void ratio",
+    "col_per_wwi_perm": "1.0053^12 - 1 = 6.55 % exactly from Table 1; the paper rounds to 7 %",
+    "col_per_wwi_shear": "mass arithmetic with 2-3 stimulated drain rows",
+    "DS_gag_per_wwi": "mass arithmetic: 3 stimulated rows every day give at most +6.1 %; row 3 is "
+                      "stimulated on 5 of 12 days (literature choice 17)",
+    "DS_col_per_wwi": "at most +1.4 % with 3 stimulated rows every day (literature choice 17)",
+    "lift_shear": "mesh-dependent: 12 x 6 mesh 39.7 um, 12 x 26 mesh 45.9 um",
+    "last_steady_day": "exponential law: the specimen still carries 0.5 um/s on day 20 (next row); "
+                       "with Eq. 6 the steady state is lost on day 1",
+}
+
+
+def _run_of(key: str) -> str:
+    if key in ("dp0_steady",):
+        return "day0"
+    if key in ("dp0_transient", "modes_agree"):
+        return "day0_transient"
+    if key.endswith("perm") or key.startswith(("contact_permeation", "supply_max_permeation",
+                                               "last_steady", "capacity", "k0_ratio_perm")):
+        return "permeation"
+    return "shear"
+
+
+def _why_missing(R: Runs, key: str, suffix: str):
+    """'no steady state (day d)' where the run behind a row stopped, else None."""
+    import json
+
+    path = R.root / (_run_of(key) + suffix) / "run.json"
+    if not path.exists():
+        return "not run"
+    info = json.loads(path.read_text())
+    if info.get("status") == "numerical_failure":
+        msg = info.get("failure") or ""
+        day = len(info.get("days_completed", []))
+        what = "no steady state" if "steady state" in msg else "stopped"
+        return f"{what} on day {day}"
+    return None
 
 
 def report_markdown(root: Path, runs=None, notes: dict | None = None) -> str:
     R = Runs(root)
     ex, hm = measures(R, ""), measures(R, "_holmes_mow")
-    notes = notes or {}
+    notes = NOTES if notes is None else notes
     lines = ["| quantity | unit | paper | cgfem, exponential | rel. diff. | cgfem, holmes_mow (Eq. 6) "
              "| note |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for label, paper, key, unit in ROWS:
         ours, theirs = ex.get(key), hm.get(key)
+        if ours is None:
+            ours = _why_missing(R, key, "")
+        if theirs is None:
+            theirs = _why_missing(R, key, "_holmes_mow")
         lines.append(f"| {label} | {unit} | {_fmt(paper)} | {_fmt(ours)} | {_rel(ours, paper)} | "
                      f"{_fmt(theirs)} | {notes.get(key, '')} |")
     out = ["# cgfem vs the paper (Ficklin, Davol, Klisch 2009, DOI 10.1115/1.3049856)", "",
