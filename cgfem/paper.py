@@ -63,7 +63,10 @@ def paper_runs(configs_dir: Path, quick: bool) -> list[PaperRun]:
 
 
 def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool = False,
-              figures: bool = True, only: list[str] | None = None, log=print) -> list[PaperRun]:
+              figures: bool = True, only: list[str] | None = None, log=print,
+              days: int | None = None, mesh: dict | None = None) -> list[PaperRun]:
+    """`days`/`mesh`: a reduced pipeline (growth days and postgrowth on the last day; mesh keys)
+    for tests; the default is the paper's protocol."""
     from cgfem.config import load_config
     from cgfem.io.rundir import prepare_run_dir, write_resolved_config
     from cgfem.protocol.runner import run_experiment, run_postgrowth
@@ -75,10 +78,17 @@ def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool =
         runs = [r for r in runs if r.key in only]
     for r in runs:
         overrides = list(r.overrides) + [f"name={r.key}"]
-        mesh = (r.quick_mesh or QUICK_MESH) if quick else (r.mesh or {})
-        overrides += [f"mesh.{k}={v}" for k, v in mesh.items()]
+        m = (r.quick_mesh or QUICK_MESH) if quick else (r.mesh or {})
+        if mesh is not None and not r.quick_mesh:
+            m = mesh
+        overrides += [f"mesh.{k}={v}" for k, v in m.items()]
+        pg_override = r.postgrowth_days
+        if days is not None and "paper_day0" not in r.config:
+            extra = days + max(1, days // 2) if r.key.startswith("permeation") else days
+            overrides += [f"protocol.growth.days={extra}", f"postgrowth.days=[{days}]"]
+            pg_override = [days]
         cfg = load_config(r.config, overrides)
-        pg_days = list(cfg.postgrowth.days) if r.postgrowth_days is None else r.postgrowth_days
+        pg_days = list(cfg.postgrowth.days) if pg_override is None else pg_override
         run_dir = prepare_run_dir(out_root / r.key, r.key, overwrite=True)
         write_resolved_config(run_dir, cfg)
         t0 = time.perf_counter()

@@ -65,14 +65,15 @@ def _pct(a, b):
     return 100.0 * (a / b - 1.0)
 
 
-def measures(R: Runs, suffix: str = "") -> dict:
-    """All compared quantities of one law (suffix '' exponential, '_holmes_mow')."""
+def measures(R: Runs, suffix: str = "", D: int = 12) -> dict:
+    """All compared quantities of one law (suffix '' exponential, '_holmes_mow'), at growth
+    day D (the paper's 12)."""
     m = {}
     sh_d, pe_d = R.t("shear" + suffix, "daily"), R.t("permeation" + suffix, "daily")
     sh_p = R.t("shear" + suffix, "profiles")
     day0_sl, day0_rel = R.t("day0" + suffix, "slices"), R.t("day0" + suffix, "release")
     m["dp0"] = _val(sh_d, 0, "pressure_drop_MPa")
-    m["dp12"] = _val(sh_d, 12, "pressure_drop_MPa")
+    m["dp12"] = _val(sh_d, D, "pressure_drop_MPa")
     if sh_p is not None and len(sh_p):
         counts = sh_p.groupby("day").apply(lambda g: int((g["tresca_MPa"] > TRIGGER_MPA).sum()),
                                            include_groups=False)
@@ -85,7 +86,7 @@ def measures(R: Runs, suffix: str = "") -> dict:
         m["rows_adjacent_drain"] = above == list(range(1, len(above) + 1))
     for key, d in (("shear", sh_d), ("permeation", pe_d)):
         if d is not None and len(d):
-            upto = d[d["day"] <= 12]
+            upto = d[d["day"] <= D]
             m[f"contact_{key}"] = bool((upto["supply_stress_zz_MPa"] < 0).all())
             m[f"supply_max_{key}"] = float(upto["supply_stress_zz_MPa"].max())
     # confined compression
@@ -103,7 +104,7 @@ def measures(R: Runs, suffix: str = "") -> dict:
     m["ha_min30"] = f"{minima} of {cases}" if cases else None
     sh_sl, pe_sl = R.t("shear" + suffix, "slices"), R.t("permeation" + suffix, "slices")
     for s in ("S", "M", "D", "total"):
-        m[f"ha30_shear_{s}"] = _val(sh_sl, 12, "H_A_30_MPa", slice=s)
+        m[f"ha30_shear_{s}"] = _val(sh_sl, D, "H_A_30_MPa", slice=s)
     if m.get("ha30_shear_D") is not None:
         others = [m[f"ha30_shear_{s}"] for s in ("S", "M")]
         m["drain_highest"] = all(m["ha30_shear_D"] > o for o in others)
@@ -111,27 +112,27 @@ def measures(R: Runs, suffix: str = "") -> dict:
     k00 = _val(day0_sl, 0, "k0_m2_per_Pa_s", slice="total")
     m["k0_day0"] = k00
     for key, sl in (("perm", pe_sl), ("shear", sh_sl)):
-        k12 = _val(sl, 12, "k0_m2_per_Pa_s", slice="total")
+        k12 = _val(sl, D, "k0_m2_per_Pa_s", slice="total")
         m[f"k0_ratio_{key}"] = (k12 / k00) if (k12 is not None and k00) else None
-        m[f"M_{key}"] = _val(sl, 12, "M", slice="total")
+        m[f"M_{key}"] = _val(sl, D, "M", slice="total")
     for s in ("S", "M", "D"):
-        m[f"M_shear_{s}"] = _val(sh_sl, 12, "M", slice=s)
+        m[f"M_shear_{s}"] = _val(sh_sl, D, "M", slice=s)
     # release
     h0 = _val(day0_rel, 0, "height_mm")
     d0 = _val(day0_rel, 0, "diameter_mm")
     for key in ("perm", "shear"):
         rel = R.t(("permeation" if key == "perm" else "shear") + suffix, "release")
-        m[f"dh_{key}"] = _pct(_val(rel, 12, "height_mm"), h0)
-        m[f"dd_{key}"] = _pct(_val(rel, 12, "diameter_mm"), d0)
-        m[f"lift_{key}"] = _val(rel, 12, "edge_lift_um")
+        m[f"dh_{key}"] = _pct(_val(rel, D, "height_mm"), h0)
+        m[f"dd_{key}"] = _pct(_val(rel, D, "diameter_mm"), d0)
+        m[f"lift_{key}"] = _val(rel, D, "edge_lift_um")
     if m.get("dh_perm") is not None and m.get("dh_shear") is not None:
         m["perm_taller_wider"] = bool(m["dh_perm"] > m["dh_shear"] and m["dd_perm"] > m["dd_shear"])
     # biochemistry (total slice), relative to the day-0 specimen
     for key, sl in (("perm", pe_sl), ("shear", sh_sl)):
         for q in ("gag_per_wwi", "col_per_wwi", "gag_per_wwf", "col_per_wwf"):
-            m[f"{q}_{key}"] = _pct(_val(sl, 12, q, slice="total"), _val(day0_sl, 0, q, slice="total"))
+            m[f"{q}_{key}"] = _pct(_val(sl, D, q, slice="total"), _val(day0_sl, 0, q, slice="total"))
     for q in ("gag_per_wwi", "col_per_wwi"):
-        m[f"DS_{q}"] = _pct(_val(sh_sl, 12, q, slice="D"), _val(sh_sl, 12, q, slice="S"))
+        m[f"DS_{q}"] = _pct(_val(sh_sl, D, q, slice="D"), _val(sh_sl, D, q, slice="S"))
     if pe_d is not None and len(pe_d):
         import json
 
@@ -220,6 +221,12 @@ NOTES = {
 }
 
 
+def final_day(R: Runs) -> int:
+    """The growth day compared with the paper's day 12: the last postgrowth day of the shear run."""
+    sl = R.t("shear", "slices")
+    return int(sl["day"].max()) if sl is not None and len(sl) else 12
+
+
 def _run_of(key: str) -> str:
     if key in ("dp0_steady",):
         return "day0"
@@ -249,7 +256,8 @@ def _why_missing(R: Runs, key: str, suffix: str):
 
 def report_markdown(root: Path, runs=None, notes: dict | None = None) -> str:
     R = Runs(root)
-    ex, hm = measures(R, ""), measures(R, "_holmes_mow")
+    D = final_day(R)
+    ex, hm = measures(R, "", D), measures(R, "_holmes_mow", D)
     notes = NOTES if notes is None else notes
     lines = ["| quantity | unit | paper | cgfem, exponential | rel. diff. | cgfem, holmes_mow (Eq. 6) "
              "| note |", "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -259,6 +267,7 @@ def report_markdown(root: Path, runs=None, notes: dict | None = None) -> str:
             ours = _why_missing(R, key, "")
         if theirs is None:
             theirs = _why_missing(R, key, "_holmes_mow")
+        label = label.replace("day 12", f"day {D}").replace("days 0-12", f"days 0-{D}")
         lines.append(f"| {label} | {unit} | {_fmt(paper)} | {_fmt(ours)} | {_rel(ours, paper)} | "
                      f"{_fmt(theirs)} | {notes.get(key, '')} |")
     out = ["# cgfem vs the paper (Ficklin, Davol, Klisch 2009, DOI 10.1115/1.3049856)", "",
