@@ -27,7 +27,7 @@ import click
                    "stretch (true overall size, curvature exaggerated).")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
 def plot(run_dir, out, day, scale, scale_part, quiet):
-    """Draw figures/*.png (the paper's Figs. 7-12) from the tables of RUN_DIR.
+    """Draw figures/*.png, the counterparts of the paper's Figs 7-12, from RUN_DIR's tables.
 
     Fig. 7 from tables/profiles.csv and daily.csv, Figs. 8 and 10 from slices.csv, Fig. 9 from
     release.csv, Figs. 11-12 from vtu/released_day_NNN.vtu. Figures whose tables are missing are
