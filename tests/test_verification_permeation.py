@@ -58,17 +58,19 @@ def _one_thread():
     numba.set_num_threads(n)
 
 
-def _config(nt, nr=2, law="exponential", diameter=3.2, M=None):
+def _config(nt, nr=2, law="exponential", diameter=3.2, M=None, rtol=None):
     perm = {"law": law}
     if M is not None:
         perm["M"] = M
-    return small_config({"material": {"permeability": perm},
-                         "specimen": {"diameter_mm": diameter}}, n_thickness=nt, n_radial=nr)
+    over = {"material": {"permeability": perm}, "specimen": {"diameter_mm": diameter}}
+    if rtol is not None:
+        over["solver"] = {"newton": {"rtol": rtol}}
+    return small_config(over, n_thickness=nt, n_radial=nr)
 
 
 @functools.lru_cache(maxsize=None)
-def _precompressed(nt, nr=2, law="exponential", diameter=3.2):
-    sp = build_specimen(_config(nt, nr, law, diameter))
+def _precompressed(nt, nr=2, law="exponential", diameter=3.2, rtol=None):
+    sp = build_specimen(_config(nt, nr, law, diameter, rtol=rtol))
     gs = day0_growth_state(sp)
     x, _ = drained_equilibrium(sp, np.zeros(sp.model.ndof), gs, platen_from=H0, platen_to=H_PLATEN,
                                name="precompression")
@@ -76,8 +78,8 @@ def _precompressed(nt, nr=2, law="exponential", diameter=3.2):
 
 
 @functools.lru_cache(maxsize=None)
-def _steady(nt, nr=2, law="exponential", v_um=V_UM, diameter=3.2):
-    sp, gs, x0 = _precompressed(nt, nr, law, diameter)
+def _steady(nt, nr=2, law="exponential", v_um=V_UM, diameter=3.2, rtol=None):
+    sp, gs, x0 = _precompressed(nt, nr, law, diameter, rtol)
     x, st = permeate_steady(sp, x0, gs, v_um * 1e-3)
     return sp, gs, x, st
 
@@ -183,7 +185,8 @@ def test_confined_solution_independent_of_radius_and_flux_uniform():
     cases = [(3.2, 3), (1.0, 3), (1.0, 2)]
     sols = []
     for D, nr in cases:
-        sp, gs, x, _ = _steady(nt, nr=nr, diameter=D)
+        # Newton converged far below the 1e-8 checked here (the default rtol 1e-8 leaves ~1e-9)
+        sp, gs, x, _ = _steady(nt, nr=nr, diameter=D, rtol=1e-12)
         cf = centroid_fields(sp, x, gs)
         L = sp.mesh.layer
         rr, tt, zz = cf.cylindrical_stress()

@@ -7,7 +7,7 @@ a prescribed inflow per current (or reference) face area. Drained steps hold p =
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -110,7 +110,10 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
 
     history.append((0.0, x))
     x_start = x
-    x, cres = continuation(x, solve_at, sp.step_opts, progress=progress)
+    # a fold in the flux (no steady state beyond it) shows as repeated cutbacks: stop at 1e-3 of
+    # the flux and let the pressure-controlled continuation decide what happened
+    opts = replace(sp.step_opts, min_fraction=max(sp.step_opts.min_fraction, 1e-3))
+    x, cres = continuation(x, solve_at, opts, progress=progress)
     stats = StepStats("permeation_steady", cres.converged, len(cres.steps), cres.newton_iterations,
                       dm.stats["factorizations"] - f0, time.perf_counter() - t0,
                       dict(velocity_fraction_reached=cres.lam))
@@ -188,7 +191,7 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
             reason = "target flux reached"
             break
         if q < best[0]:
-            if dP < 0.01 * dp0_MPa:
+            if dP < 0.05 * dp0_MPa:
                 reason = "the flux decreases with pressure beyond this point"
                 break
             x, P, dP = x_best, best[1], 0.25 * dP   # refine around the peak
