@@ -72,13 +72,13 @@ def _run_trial(cfg, out: Path, updates: dict, iteration: int, value: float, feas
 
 
 def bisect(cfg, out_dir: Path, key: str, lo: float, hi: float, tol: float, feasible_fn,
-           to_value, lo_feasible_expected: bool, max_iter: int = 30, report=None) -> list[Trial]:
-    """Bisection on a scalar parameter x in [lo, hi]; feasibility must switch once in between.
+           to_value, max_iter: int = 30, report=None, side=None) -> list[Trial]:
+    """Bisection on a scalar x in [lo, hi] for the switch of a monotone predicate.
 
-    `to_value(x)` maps the search variable to the config value of `key`. With
-    lo_feasible_expected=True the search returns the largest feasible x (max velocity), else the
-    smallest feasible x (min precompression)."""
+    `to_value(x)` maps the search variable to the config value of `key`; `side(trial)` is the
+    predicate the bisection branches on (default: the trial's feasibility)."""
     trials: list[Trial] = []
+    side = side or (lambda t: t.feasible)
 
     def run(x):
         t = _run_trial(cfg, out_dir / f"trial_{len(trials):02d}", {key: to_value(x)},
@@ -86,17 +86,17 @@ def bisect(cfg, out_dir: Path, key: str, lo: float, hi: float, tol: float, feasi
         trials.append(t)
         if report:
             report(t)
-        return t.feasible
+        return side(t)
 
-    f_lo, f_hi = run(lo), run(hi)
-    if f_lo == f_hi:
+    s_lo, s_hi = run(lo), run(hi)
+    if s_lo == s_hi:
         return trials
     a, b = lo, hi
     for _ in range(max_iter):
         if b - a <= tol:
             break
         mid = 0.5 * (a + b)
-        if run(mid) == f_lo:
+        if run(mid) == s_lo:
             a = mid
         else:
             b = mid
@@ -125,8 +125,13 @@ def min_precompression(cfg, out_dir: Path, strain_hi: float = 0.3, tol: float = 
                        report=None) -> tuple[float | None, list[Trial]]:
     """Smallest precompression strain (fraction of specimen.height_mm) with contact on every day."""
     H0 = cfg.specimen.height_mm
+    n = cfg.protocol.growth.days + 1
+    # platen contact improves with precompression; a run that stops (too much compaction for the
+    # flux) is on the "enough compression" side of the contact switch, so the search finds the
+    # contact threshold; the answer is the smallest trial that is feasible outright
+    enough = lambda t: t.feasible or t.days_completed < n          # noqa: E731
     trials = bisect(cfg, out_dir, "protocol.precompression.height_mm", 0.0, strain_hi, tol,
-                    _supply_in_compression, lambda s: H0 * (1.0 - s), False, report=report)
+                    _supply_in_compression, lambda s: H0 * (1.0 - s), report=report, side=enough)
     feas = [t.value for t in trials if t.feasible]
     return (min(feas) if feas else None), trials
 
@@ -135,7 +140,7 @@ def max_velocity(cfg, out_dir: Path, v_hi_um_per_s: float = 2.0, tol: float = 0.
                  report=None) -> tuple[float | None, list[Trial]]:
     """Largest permeation velocity (um/s) with a steady state on every growth day."""
     trials = bisect(cfg, out_dir, "protocol.permeation.velocity_um_per_s", 0.0, v_hi_um_per_s,
-                    tol, _steady_every_day, lambda v: v, True, report=report)
+                    tol, _steady_every_day, lambda v: v, report=report)
     feas = [t.value for t in trials if t.feasible]
     return (max(feas) if feas else None), trials
 

@@ -1,0 +1,37 @@
+"""`cgfem design`: bisection over full runs brackets the switch between feasible and infeasible."""
+
+import pandas as pd
+from click.testing import CliRunner
+
+from cgfem import design
+from cgfem_cli.main import cli
+from support import small_config
+
+TINY = {"protocol": {"growth": {"days": 1, "trigger": {"kind": "tresca"}}},
+        "output": {"vtu": False, "figures": False}}
+
+
+def test_min_precompression_brackets_platen_contact(tmp_path):
+    cfg = small_config(TINY, n_thickness=6, n_radial=2)
+    best, trials = design.min_precompression(cfg, tmp_path, strain_hi=0.2, tol=0.01)
+    assert best is not None and 0.0 < best <= 0.2
+    lost = sorted(t.value for t in trials if not t.feasible and t.days_completed == 2)
+    assert lost and max(lost) < best                   # contact lost below the answer ...
+    assert best - max(lost) <= 0.01 + 1e-12            # ... bracketed to the tolerance
+    for t in trials:                                   # feasible = compressive platen stress every day
+        assert t.feasible == (t.days_completed == 2 and t.max_supply_stress_zz_MPa < 0)
+
+
+def test_max_velocity_cli_writes_the_table(tmp_path):
+    cfg_file = tmp_path / "c.yaml"
+    cfg_file.write_text("name: tiny\nmesh: {n_thickness: 3, n_radial: 2}\n"
+                        "protocol: {growth: {days: 1}}\noutput: {vtu: false, figures: false}\n")
+    out = tmp_path / "dz"
+    res = CliRunner().invoke(cli, ["design", "max-velocity", str(cfg_file), "--out", str(out),
+                                   "--tol", "0.1", "--max-velocity", "1.5"])
+    assert res.exit_code == 0, res.output
+    table = pd.read_csv(out / "design_max_velocity.csv")
+    assert {"velocity_um_per_s", "feasible", "days_completed"} <= set(table.columns)
+    ok, bad = table[table.feasible], table[~table.feasible]
+    assert len(ok) and len(bad) and ok.velocity_um_per_s.max() < bad.velocity_um_per_s.min()
+    assert "result: velocity_um_per_s =" in res.output
