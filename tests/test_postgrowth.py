@@ -493,28 +493,52 @@ def _run(tmp_path, trig, nt, nr, rates):
 
 
 @pytest.mark.slow
-def test_permeation_12_days_matches_the_element_level_reproduction(tmp_path):
-    """literature.md Sec. 7 (scratch reproduction of the homogeneous model): H_A 0.914/0.818/0.946 MPa,
-    M 8.73, k0'/k0 0.86, h x1.065, d x1.049, WW x1.173, GAG content +60.5 %, concentration +36.9 %."""
+def test_permeation_12_days_matches_one_freely_grown_element(tmp_path):
+    """Every element is stimulated on all 12 days, so the specimen is one homogeneous element grown
+    12 times. Oracle: the independent reference material (tests/reference/material_1d.py) with
+    H^p = I/g_p, H^c = F0c/g_c, g = ((1 + c dt)^12)^(1/3) (Table 1 rates from the config)."""
+    from scipy.optimize import brentq, fsolve
+
+    from reference.material_1d import Material1D
+
     t = _run(tmp_path, "permeation_velocity", 6, 3, {"pg": 4.02, "col": 0.53})
     s = t["slices"].set_index(["day", "slice"])
     r = t["release"].set_index("day")
     tot, tot0 = s.loc[(12, "total")], s.loc[(0, "total")]
-    assert [tot["H_A_15_MPa"], tot["H_A_30_MPa"], tot["H_A_45_MPa"]] == pytest.approx([0.914, 0.818, 0.946], abs=2e-3)
-    assert tot["M"] == pytest.approx(8.73, abs=0.01)
-    assert tot["k0_m2_per_Pa_s"] / tot0["k0_m2_per_Pa_s"] == pytest.approx(0.86, abs=0.01)
-    assert r.loc[12, "height_mm"] / r.loc[0, "height_mm"] == pytest.approx(1.065, abs=1e-3)
-    assert r.loc[12, "diameter_mm"] / r.loc[0, "diameter_mm"] == pytest.approx(1.049, abs=1e-3)
-    assert r.loc[12, "ww_mg"] / r.loc[0, "ww_mg"] == pytest.approx(1.173, abs=1e-3)
-    assert tot["gag_per_wwi"] / tot0["gag_per_wwi"] == pytest.approx(1.605, abs=1e-3)
-    assert tot["gag_per_wwf"] / tot0["gag_per_wwf"] == pytest.approx(1.369, abs=2e-3)
+    cp, cc = 0.0402, 0.0053                     # the stimulated rates passed to _run, per day
+    Jp, Jc = (1 + cp) ** 12, (1 + cc) ** 12
+    mat = Material1D()
+    F0c = np.asarray(mat.prestretch())                   # diagonal (c1, c1, c3)
+    Hp, Hc = np.full(3, Jp ** (-1 / 3)), F0c * Jc ** (-1 / 3)
+    # free growth: T_rr = T_zz = 0 for F = diag(f_r, f_r, f_z)
+    fr, fz = fsolve(lambda x: [mat.stress_diag(x[1], Hp, Hc, lam_r=x[0])[i] for i in (0, 2)],
+                    [1.05, 1.06], xtol=1e-13)
+    assert r.loc[12, "height_mm"] / r.loc[0, "height_mm"] == pytest.approx(fz, rel=1e-6)
+    assert r.loc[12, "diameter_mm"] / r.loc[0, "diameter_mm"] == pytest.approx(fr, rel=1e-6)
+    # transfer (radius held, axial stress free), then confined compression of the grown element
+    Tzz = lambda lam: mat.stress_diag(lam, Hp, Hc, lam_r=1.0)[2]          # noqa: E731
+    lam_t = brentq(Tzz, 0.9, 1.3, xtol=1e-15)
+    for eps in (0.15, 0.30, 0.45):
+        ha = abs(Tzz(lam_t * (1 - eps))) / eps
+        assert tot[f"H_A_{round(eps * 100)}_MPa"] == pytest.approx(ha, rel=1e-5)
+    # masses and wet weights: content x J_g, concentration x J_g WW0/WW
+    comp = {"water": (0.886, 1.0), "col": (0.064, 1.439), "gag": (0.014, 1.852), "other": (0.036, 1.351)}
+    m0 = {k: f * rho for k, (f, rho) in comp.items() if k != "water"}       # mg per mm^3 of day 0
+    m12 = {"gag": m0["gag"] * Jp, "col": m0["col"] * Jc, "other": m0["other"]}
+    Vs = sum(m12[k] / comp[k][1] for k in m12)
+    ww0 = sum(f * rho for f, rho in comp.values())
+    ww12 = 1.0 * (fr * fr * fz - Vs) + sum(m12.values())
+    assert r.loc[12, "ww_mg"] / r.loc[0, "ww_mg"] == pytest.approx(ww12 / ww0, rel=1e-6)
+    assert tot["gag_per_wwi"] / tot0["gag_per_wwi"] == pytest.approx(Jp, rel=1e-9)
+    assert tot["gag_per_wwf"] / tot0["gag_per_wwf"] == pytest.approx(Jp * ww0 / ww12, rel=1e-6)
+    assert tot["k0_m2_per_Pa_s"] < tot0["k0_m2_per_Pa_s"]
     assert abs(r.loc[12, "edge_lift_um"]) < 0.1
 
 
 @pytest.mark.slow
 def test_shear_trigger_12_days_qualitative(tmp_path):
     """Sec. 3: drain slice stiffest, S and M equal, edges curve toward the supply side by tens of um,
-    M about 8.7-8.8; the permeation trigger grows taller and wider (separate slow test above)."""
+    M re-referenced below the day-0 value; the permeation trigger grows taller and wider."""
     t = _run(tmp_path, "tresca", 12, 6, {"pg": 3.35, "col": 0.59})
     s = t["slices"].set_index(["day", "slice"])
     r = t["release"].set_index("day")
@@ -524,6 +548,8 @@ def test_shear_trigger_12_days_qualitative(tmp_path):
         assert s.loc[(12, "total"), col] > s.loc[(0, "total"), col]
     assert s.loc[(12, "total"), "H_A_30_MPa"] < s.loc[(12, "total"), "H_A_15_MPa"]     # softening
     assert 10.0 < r.loc[12, "edge_lift_um"] < 100.0
-    assert 8.6 < s.loc[(12, "total"), "M"] < 8.85
+    # re-referenced to a denser state: M' = M (1 + e0')/(1 + e0) < M, D slice (densest) lowest
+    assert s.loc[(12, "total"), "M"] < s.loc[(0, "total"), "M"]
+    assert s.loc[(12, "D"), "M"] < s.loc[(12, "S"), "M"]
     assert s.loc[(12, "total"), "k0_m2_per_Pa_s"] < s.loc[(0, "total"), "k0_m2_per_Pa_s"]
     assert r.loc[12, "height_mm"] < 0.29 * 1.065 and r.loc[12, "diameter_mm"] < 3.2 * 1.049
