@@ -140,7 +140,7 @@ def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
     run_dir = Path(run_dir)
     cfg = load_config(run_dir / "config.resolved.yaml")
     last = max(int(p.stem[4:]) for p in (run_dir / "checkpoints").glob("day_*.npz"))
-    days = days if days is not None else sorted({0, last // 2, last})
+    days = days if days is not None else sorted({0, last})
     sp = build_specimen(cfg)
     rho = Densities.from_config(cfg)
     rows = []

@@ -83,3 +83,21 @@ def test_rim_nodes_constrained_radially_only():
     g = m.local_to_global(d).reshape(-1, 4)[n, :3]
     er = sp.mesh.p[:2, n] / np.hypot(*sp.mesh.p[:2, n])
     assert abs(g[:2] @ er) < 1e-14 and abs(np.linalg.norm(g) - 1) < 1e-14
+
+
+def test_steady_state_found_through_pressure_control_when_flux_continuation_stalls(monkeypatch):
+    """If flux continuation gives up although a steady state exists, the pressure-controlled
+    continuation reaches the target flux and Newton finishes there: same state as the direct path."""
+    import cgfem.protocol.permeation as pm
+    from cgfem.solver.newton import ContinuationResult
+
+    sp = build_specimen(small_config(n_thickness=3, n_radial=2))
+    gs = day0_growth_state(sp)
+    x0, _ = pm.drained_equilibrium(sp, np.zeros(sp.model.ndof), gs, platen_from=0.29,
+                                   platen_to=0.25, name="pre")
+    x_direct, _ = pm.permeate_steady(sp, x0, gs, 2e-4)
+    stalled = lambda x, solve_at, opts, **kw: (x, ContinuationResult(False, 0.0, [], None, 0))
+    monkeypatch.setattr(pm, "continuation", stalled)
+    x_fallback, st = pm.permeate_steady(sp, x0, gs, 2e-4)
+    assert st.converged and st.extra.get("via_pressure_control")
+    assert np.abs(x_fallback - x_direct).max() < 1e-7 * np.abs(x_direct).max()

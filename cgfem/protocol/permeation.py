@@ -100,7 +100,7 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
         ev = lambda y: asm.assemble(y, dm, gs, steady=True, velocity=hi * velocity_mm_per_s,
                                     current_area=current_area)
         xn, res = newton(ev, xt, dm, sp.model, scales, sp.newton_opts)
-        if not res.converged and xt is not xc:
+        if not res.converged and xt is not xc and res.iterations <= 2:   # the predictor overshot
             xn, res2 = newton(ev, xc, dm, sp.model, scales, sp.newton_opts)
             res2.iterations += res.iterations
             res = res2
@@ -110,9 +110,10 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
 
     history.append((0.0, x))
     x_start = x
-    # a fold in the flux (no steady state beyond it) shows as repeated cutbacks: stop at 1e-3 of
-    # the flux and let the pressure-controlled continuation decide what happened
-    opts = replace(sp.step_opts, min_fraction=max(sp.step_opts.min_fraction, 1e-3))
+    # a fold in the flux (no steady state beyond it) shows as repeated cutbacks: stop at 2 % of
+    # the flux and let the pressure-controlled continuation decide; if a steady state exists it
+    # also delivers the start from which Newton reaches the target flux
+    opts = replace(sp.step_opts, min_fraction=max(sp.step_opts.min_fraction, 0.02))
     x, cres = continuation(x, solve_at, opts, progress=progress)
     stats = StepStats("permeation_steady", cres.converged, len(cres.steps), cres.newton_iterations,
                       dm.stats["factorizations"] - f0, time.perf_counter() - t0,
@@ -121,6 +122,15 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
         reached = cres.lam * velocity_mm_per_s * 1e3
         target = velocity_mm_per_s * 1e3
         diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s)
+        if diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.x_at_max is not None:
+            ev = lambda y: asm.assemble(y, dm, gs, steady=True, velocity=velocity_mm_per_s,
+                                        current_area=current_area)
+            xn, res = newton(ev, diag.x_at_max, dm, sp.model, scales, sp.newton_opts)
+            if res.converged:
+                stats.converged, stats.newton_iterations = True, stats.newton_iterations + res.iterations
+                stats.extra["via_pressure_control"] = True
+                stats.wall_s = time.perf_counter() - t0
+                return xn, stats
         if diag.max_flux_mm_per_s < velocity_mm_per_s:
             raise NumericalError(
                 f"no steady state exists at {target:.4g} um/s: the largest steady flux this "
@@ -143,6 +153,7 @@ class FluxCapacity:
     pressure_at_max_MPa: float
     reason: str
     curve: list
+    x_at_max: np.ndarray | None = None
 
 
 def inflow(sp, x, gs, dm) -> float:
@@ -152,7 +163,7 @@ def inflow(sp, x, gs, dm) -> float:
     return float(-ev.R_full[4 * sup + 3].sum() / sp.model.fdA.sum())
 
 
-def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 0.02,
+def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 0.05,
                   dp_max_MPa: float = 20.0) -> FluxCapacity:
     """Trace the steady flux as a function of a prescribed supply pressure (drain p = 0).
 
@@ -176,7 +187,7 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
         xn, res = newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True), xt, dm, sp.model,
                          scales, sp.newton_opts)
         if not res.converged:
-            if dP < 1e-4 * dp0_MPa:
+            if dP < max(1e-4 * dp0_MPa, 0.01 * P):          # pressure resolved to 1 %
                 reason = ("the drain-side pores close" if res.reason == "pore_collapse"
                           else f"pressure continuation stopped ({res.reason})")
                 break
@@ -197,7 +208,7 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
             x, P, dP = x_best, best[1], 0.25 * dP   # refine around the peak
             continue
         dP *= 1.5
-    return FluxCapacity(best[0], best[1], reason, curve)
+    return FluxCapacity(best[0], best[1], reason, curve, x_best)
 
 
 def supply_pressure(sp, x) -> float:

@@ -21,6 +21,7 @@ class NewtonOptions:
     max_line_search: int = 6
     reuse_factorization: bool = True   # modified Newton: keep the factorization while it contracts
     reuse_ratio: float = 0.2           # ... by at least this factor per iteration
+    stagnation_after: int = 6          # from here on, give up when 3 iterations do not gain 10x
 
 
 @dataclass
@@ -71,6 +72,7 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     tol_p = max(opts.rtol * max(rp0, scales.flow), opts.atol * scales.flow)
     merit = ru0 / scales.force + rp0 / scales.flow
     merit_tol = tol_u / scales.force + tol_p / scales.flow
+    history = [merit]
     xk = x
     # a factorization left by the previous solve on this pattern is tried first (modified Newton)
     stale = (allow_stale_start and opts.reuse_factorization
@@ -109,6 +111,11 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
                 reason = "pore_collapse" if evt.min_J > 0 else "inverted"
             return x, NewtonResult(False, it, reason, ru, rp, evt.min_pore, evt.worst_element)
         xk, ev, merit_new = step[0], step[1], step[2]
+        history.append(merit_new)
+        if it >= opts.stagnation_after and merit_new > 0.1 * history[-4]:
+            # three iterations without a tenfold reduction: not converging (e.g. past a fold)
+            ru, rp = _norms(ev.R, is_p)
+            return x, NewtonResult(False, it, "stagnation", ru, rp, ev.min_pore, ev.worst_element)
         stale = opts.reuse_factorization and _keep_factorization(merit, merit_new, merit_tol,
                                                                  opts.reuse_ratio)
         merit = merit_new
