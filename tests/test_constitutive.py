@@ -1,7 +1,5 @@
 """Solid-matrix kernels (Appendix Eqs. A2-A6): twins, tangent, objectivity, energy, switches."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,15 +16,7 @@ from cgfem.constitutive.kernels import (
 )
 
 
-def _load_reference():
-    path = Path(__file__).parent / "reference" / "kernels_np.py"
-    spec = importlib.util.spec_from_file_location("cgfem_tests_kernels_np", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-ref = _load_reference()
+from reference import kernels_np as ref  # noqa: E402  (tests/ is on pytest's pythonpath)
 
 # Table 3 of the paper (MPa, degrees)
 ALPHA1, ALPHA2, MU = 0.046, 2.02, 0.11

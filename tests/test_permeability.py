@@ -1,7 +1,5 @@
 """Permeability laws: exponential (paper default) and Holmes-Mow Eq. (6) as printed."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,15 +13,7 @@ from cgfem.constitutive.permeability import (
 )
 
 
-def _load_reference():
-    path = Path(__file__).parent / "reference" / "kernels_np.py"
-    spec = importlib.util.spec_from_file_location("cgfem_tests_kernels_np", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-ref = _load_reference()
+from reference import kernels_np as ref  # noqa: E402  (tests/ is on pytest's pythonpath)
 
 PHI_S0 = 1.0 - 0.886            # Table 2: solid = 1 - water
 E0 = (1.0 - PHI_S0) / PHI_S0    # 7.772
