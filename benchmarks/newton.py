@@ -262,7 +262,8 @@ def main(argv=None):
     from cgfem.constitutive import kernels as ck
     from cgfem.constitutive.permeability import permeability
     from cgfem.fem import kernels as fk
-    from cgfem.growth.state import Densities, SpecimenGrowth
+    from cgfem.growth.params import growth_params_from_config
+    from cgfem.growth.state import SpecimenGrowth
     from cgfem.protocol.permeation import drained_equilibrium
     from cgfem.protocol.specimen import build_specimen
     from cgfem.solver.linear import make_linear_solver
@@ -276,8 +277,8 @@ def main(argv=None):
     sp = build_specimen(cfg)
     t_build = time.perf_counter() - t0
     m, prm, b = sp.model, sp.params, sp.model.bases
-    rho = Densities.from_config(cfg)
-    sg = SpecimenGrowth.day0(cfg, b.vol, sp.F0c)
+    rho = growth_params_from_config(cfg).rho
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), b.vol, sp.F0c)
     gs = sg.mechanics(rho)
     perm = cfg.protocol.permeation
     v = perm.velocity_um_per_s * 1e-3

@@ -131,7 +131,7 @@ def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
     """Largest steady flux of the bioreactor specimen on chosen days (from the checkpoints):
     tables/capacity.csv with day, max_flux_um_per_s, pressure_at_max_MPa, limited_by."""
     from cgfem.config import load_config
-    from cgfem.growth.state import Densities
+    from cgfem.growth.params import growth_params_from_config
     from cgfem.io.tables import write_csv
     from cgfem.protocol.permeation import flux_capacity
     from cgfem.protocol.runner import checkpoint_path, load_checkpoint
@@ -142,7 +142,7 @@ def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
     last = max(int(p.stem[4:]) for p in (run_dir / "checkpoints").glob("day_*.npz"))
     days = days if days is not None else sorted({0, last})
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     rows = []
     for d in days:
         st = load_checkpoint(checkpoint_path(run_dir, d), sp.model.nel, sp.model.ndof)

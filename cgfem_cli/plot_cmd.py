@@ -36,7 +36,7 @@ def plot(run_dir, out, day, scale, scale_part, quiet):
     from cgfem.errors import CgfemError, InputError
 
     try:
-        from cgfem.io.plots import plot_run
+        from cgfem.figures import plot_run
 
         result = plot_run(run_dir, out_dir=out, day=day, scale=scale, scale_part=scale_part)
         if not result:

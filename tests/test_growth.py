@@ -18,7 +18,8 @@ from cgfem.constitutive.params import material_params_from_config
 from cgfem.constitutive.prestretch import collagen_prestretch
 from cgfem.errors import NumericalError
 from cgfem.growth.element_growth import STATUS_NO_CONVERGENCE, constituent_maps, grow_elements
-from cgfem.growth.state import Densities, SpecimenGrowth, grow, growth_increments
+from cgfem.growth.params import growth_params_from_config
+from cgfem.growth.state import SpecimenGrowth, grow, growth_increments
 from cgfem.growth.triggers import stimulated_mask, trigger_threshold, trigger_value
 from cgfem.protocol.specimen import CentroidFields
 from reference.material_1d import Material1D
@@ -78,7 +79,7 @@ def one(a):
 
 
 def day0_growth(cfg, F0c, n=1, V0=1e-3):
-    return SpecimenGrowth.day0(cfg, np.full(n, V0), F0c)
+    return SpecimenGrowth.day0(growth_params_from_config(cfg), np.full(n, V0), F0c)
 
 
 # ======================================================================================= 1. the EGR
@@ -236,7 +237,7 @@ def test_local_nonconvergence_is_reported_per_element(cfg, prm, F0c):
     assert st.tolist() == [0, STATUS_NO_CONVERGENCE, 0]
     sg = day0_growth(cfg, F0c, n)
     with pytest.raises(NumericalError, match="element growth routine"):
-        grow(sg, np.array([False, True, False]), cfg, prm, max_iter=0)
+        grow(sg, np.array([False, True, False]), growth_params_from_config(cfg), prm, max_iter=0)
 
 
 def test_growth_increment_taylor_vs_exp(cfg, prm, F0c):
@@ -253,7 +254,7 @@ def test_growth_increment_taylor_vs_exp(cfg, prm, F0c):
     stim = np.array([True])
     for inc, f in (("taylor", lambda r: 1 + r / 100), ("exp", lambda r: np.exp(r / 100))):
         cfg_i = small_config({"protocol": {"growth": {"increment": inc}}})
-        sg, rep = grow(sg0, stim, cfg_i, prm)
+        sg, rep = grow(sg0, stim, growth_params_from_config(cfg_i), prm)
         assert sg.m_gag[0] == pytest.approx(sg0.m_gag[0] * f(sp_), rel=1e-14)
         assert sg.m_col[0] == pytest.approx(sg0.m_col[0] * f(sc_), rel=1e-14)
         assert rep.failed == 0 and rep.residual_MPa < 1e-10
@@ -271,13 +272,13 @@ def test_stored_maps_equal_direct_isotropic_update(cfg, prm, F0c):
     pattern = rng.random((days, n)) < 0.5
     sg = day0_growth(cfg, F0c, n)
     for d in range(days):
-        sg, rep = grow(sg, pattern[d], cfg, prm)
+        sg, rep = grow(sg, pattern[d], growth_params_from_config(cfg), prm)
         assert rep.failed == 0
     Jp = np.prod(np.where(pattern, 1 + rates(cfg, "stimulated")[0] / 100,
                           1 + rates(cfg, "unstimulated")[0] / 100), axis=0)
     Jc = np.prod(np.where(pattern, 1 + rates(cfg, "stimulated")[1] / 100,
                           1 + rates(cfg, "unstimulated")[1] / 100), axis=0)
-    gs = sg.mechanics(Densities.from_config(cfg))
+    gs = sg.mechanics(growth_params_from_config(cfg).rho)
     for e in range(n):
         np.testing.assert_allclose(gs.Hp[e], np.eye(3) / np.cbrt(Jp[e]), rtol=0, atol=1e-13)
         np.testing.assert_allclose(gs.Hc[e], F0c / np.cbrt(Jc[e]), rtol=0, atol=1e-13)
@@ -297,12 +298,12 @@ def test_day0_masses_from_table2(cfg, F0c):
     """m_alpha = phi_alpha rho_T,alpha V0 (Table 2), phi_s_ref = sum phi = 1 - phi_water."""
     c = cfg.specimen.composition
     V0 = np.array([1e-3, 2.5e-3])
-    sg = SpecimenGrowth.day0(cfg, V0, F0c)
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), V0, F0c)
     np.testing.assert_allclose(sg.m_gag, c.gag.volume_fraction * c.gag.true_density_mg_per_mm3 * V0)
     np.testing.assert_allclose(sg.m_col, c.col.volume_fraction * c.col.true_density_mg_per_mm3 * V0)
     np.testing.assert_allclose(sg.m_other,
                                c.other.volume_fraction * c.other.true_density_mg_per_mm3 * V0)
-    gs = sg.mechanics(Densities.from_config(cfg))
+    gs = sg.mechanics(growth_params_from_config(cfg).rho)
     # 0.064 + 0.014 + 0.036 = 0.114 = 1 - 0.886 (the Table 2 fractions add up to one)
     np.testing.assert_allclose(gs.phi_s_ref, 1 - c.water.volume_fraction, rtol=1e-14)
 
@@ -313,13 +314,13 @@ def test_masses_grow_by_Jg_others_constant_and_content_concentration_by_hand(cfg
     reference volume phi_s_ref = sum m/rho_T / V0; content = m / WW_initial, concentration
     = m / WW_final, WW = rho_w (V - V_s) + sum m, V the released (stress-free) volume V0 det U."""
     c = cfg.specimen.composition
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     V0 = 2e-3
     sg = day0_growth(cfg, F0c, 2, V0)
     m0 = {k: getattr(sg, k).copy() for k in ("m_gag", "m_col", "m_other")}
     stim = np.array([True, False])
     for _ in range(12):
-        sg, rep = grow(sg, stim, cfg, prm)
+        sg, rep = grow(sg, stim, growth_params_from_config(cfg), prm)
     (sp_, sc_), (up, uc) = rates(cfg, "stimulated"), rates(cfg, "unstimulated")
     # e.g. GAG stimulated: (1 + 4.02/100)^12 = 1.0402^12 = 1.6040...
     Jp = np.array([(1 + sp_ / 100) ** 12, (1 + up / 100) ** 12])
@@ -455,6 +456,6 @@ def test_kind_none_stimulates_nothing_and_grows_unstimulated(cfg, prm, F0c):
     cf = fields(np.tile([0.0, 0.0, -5.0], (n, 1)), principal=np.tile([-1.0, 0.0, 1.0], (n, 1)))
     m = stimulated_mask(t, cf)
     assert m.dtype == bool and m.shape == (n,) and not m.any()
-    sg, _ = grow(day0_growth(cfg, F0c, n), m, cfg, prm)
+    sg, _ = grow(day0_growth(cfg, F0c, n), m, growth_params_from_config(cfg), prm)
     np.testing.assert_allclose(sg.Jg_pg, 1 + rates(cfg, "unstimulated")[0] / 100, rtol=1e-15)
     np.testing.assert_allclose(sg.Jg_col, 1 + rates(cfg, "unstimulated")[1] / 100, rtol=1e-15)

@@ -107,21 +107,25 @@ def test_feedback_homogeneous_matches_closed_form(kind, n_exp, days, tmp_path):
 # =============================================================================== remodeling
 def test_remodeling_zero_is_todays_material():
     """r = 0 keeps the day-0 material objects themselves on every day (no rescaled copy)."""
-    from cgfem.growth.laws import collagen_factor, set_material_day
+    from cgfem.growth.laws import collagen_factor, material_for_day
+    from cgfem.growth.params import growth_params_from_config
+    from cgfem.protocol.material_day import apply_material_day
 
     cfg = _cfg("axisymmetric", 3)
+    gp = growth_params_from_config(cfg)
     sp = build_specimen(cfg)
     p0, a0, f0 = sp.params, sp.assembler.params, sp.free_assembler.params
     for d in range(4):
-        assert collagen_factor(cfg, d) == 1.0
-        assert set_material_day(sp, cfg, d) == 1.0
+        assert collagen_factor(gp, d) == 1.0
+        assert material_for_day(p0, gp, d) is p0
+        assert apply_material_day(sp, gp, d) == 1.0
         assert sp.params is p0 and sp.assembler.params is a0 and sp.free_assembler.params is f0
-    cfg_r = _cfg("axisymmetric", 3, col={"remodeling_percent_per_day": 5})
-    set_material_day(sp, cfg_r, 2)
+    gp_r = growth_params_from_config(_cfg("axisymmetric", 3, col={"remodeling_percent_per_day": 5}))
+    assert apply_material_day(sp, gp_r, 2) == pytest.approx(0.95 ** 2, rel=1e-15)
     assert sp.params.mu == pytest.approx(p0.mu * 0.95 ** 2, rel=1e-15)
     np.testing.assert_allclose(sp.free_assembler.params.fib_mod, f0.fib_mod * 0.95 ** 2, rtol=1e-15)
     assert sp.params.alpha1 == p0.alpha1
-    set_material_day(sp, cfg, 2)
+    apply_material_day(sp, gp, 2)
     assert sp.params is p0
 
 

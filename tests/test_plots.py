@@ -1,4 +1,4 @@
-"""Figures 7-12 from synthetic tables and a tiny synthetic released-specimen VTU (cgfem.io.plots, cgfem plot)."""
+"""Figures 7-12 from synthetic tables and a tiny synthetic released-specimen VTU (cgfem.figures, cgfem plot)."""
 
 import struct
 import subprocess
@@ -13,7 +13,8 @@ import yaml
 from click.testing import CliRunner
 
 from cgfem.errors import InputError
-from cgfem.io import plots
+from cgfem import figures as plots
+from cgfem.figures import sections
 from cgfem_cli.plot_cmd import plot
 
 ALL = ["fig7_profiles", "fig7_pressure_drop", "fig8_cc", "fig10_biochem", "fig9_geometry", "fig11_pg", "fig12_col"]
@@ -194,9 +195,9 @@ def test_nonuniform_scaling_keeps_a_uniform_stretch_true():
     rng = np.random.default_rng(0)
     X = np.column_stack([rng.uniform(0, 1.6, 50), np.zeros(50), rng.uniform(0, 0.29, 50)])
     u = np.column_stack([0.04 * X[:, 0], np.zeros(50), 0.1 * X[:, 2] + 0.01])
-    xy = plots._section_coordinates(X, u, 5.0, "nonuniform")
+    xy = sections._section_coordinates(X, u, 5.0, "nonuniform")
     assert xy == pytest.approx((X + u)[:, [0, 2]])
-    assert plots._section_coordinates(X, u, 5.0, "displacement") == pytest.approx((X + 5 * u)[:, [0, 2]])
+    assert sections._section_coordinates(X, u, 5.0, "displacement") == pytest.approx((X + 5 * u)[:, [0, 2]])
 
 
 # --------------------------------------------------------------------------- the run folder
@@ -251,7 +252,7 @@ def test_corrupt_table_is_an_input_error(tmp_path):
 
 
 def test_importing_does_not_load_matplotlib():
-    code = "import sys, cgfem.io.plots, cgfem_cli.plot_cmd; print('matplotlib' in sys.modules)"
+    code = "import sys, cgfem.figures, cgfem_cli.plot_cmd; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

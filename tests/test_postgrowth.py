@@ -16,7 +16,8 @@ from scipy.optimize import brentq
 
 from cgfem.constitutive.permeability import LAW_CODES, permeability_scalar
 from cgfem.errors import InputError, NumericalError
-from cgfem.growth.state import Densities, SpecimenGrowth, grow
+from cgfem.growth.params import growth_params_from_config
+from cgfem.growth.state import SpecimenGrowth, grow
 from cgfem.material import homogeneous_cauchy, material_point
 from cgfem.post import measures as pm
 from cgfem.protocol import postgrowth as pg
@@ -160,8 +161,8 @@ def test_free_swelling_constraints_remove_only_the_rigid_modes():
     stiffness of the day-0 disk is positive definite; without the pin it has one zero mode (u_z)."""
     cfg = small_config()
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    gs = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c).mechanics(rho)
+    rho = growth_params_from_config(cfg).rho
+    gs = SpecimenGrowth.day0(growth_params_from_config(cfg), sp.model.bases.vol, sp.F0c).mechanics(rho)
     m = sp.mesh
     spec = sp.model.bc_spec("free_swelling")
     mask = sp.model.constraint_mask(**spec)
@@ -182,8 +183,8 @@ def day0(request, tmp_path_factory):
     cfg = small_config({"material": {"permeability": {"law": request.param}}})
     run_dir = tmp_path_factory.mktemp(f"day0_{request.param}")
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    rho = growth_params_from_config(cfg).rho
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), sp.model.bases.vol, sp.F0c)
     save_checkpoint(run_dir, DayState(0, bioreactor_state(cfg, sp, sg, rho), sg), cfg)
     summary = pg.run_postgrowth_days(cfg, run_dir, [0], sp=sp)
     return cfg, sp, run_dir, precise(summary), summary
@@ -297,8 +298,8 @@ def test_failed_solve_is_a_numerical_error_with_a_reason(tmp_path):
     cfg = small_config({"solver": {"newton": {"max_iter": 1},
                                    "stepping": {"initial_fraction": 0.5, "min_fraction": 0.3}}})
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    rho = growth_params_from_config(cfg).rho
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), sp.model.bases.vol, sp.F0c)
     x = bioreactor_state(small_config(), build_specimen(small_config()), sg, rho)
     save_checkpoint(tmp_path, DayState(0, x, sg), cfg)
     with pytest.raises(NumericalError) as exc:
@@ -310,8 +311,8 @@ def test_failed_solve_is_a_numerical_error_with_a_reason(tmp_path):
 def test_failure_on_a_later_day_keeps_the_finished_days(tmp_path, monkeypatch):
     cfg = small_config()
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    rho = growth_params_from_config(cfg).rho
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), sp.model.bases.vol, sp.F0c)
     x = bioreactor_state(cfg, sp, sg, rho)
     save_checkpoint(tmp_path, DayState(0, x, sg), cfg)
     save_checkpoint(tmp_path, DayState(1, x, sg), cfg)
@@ -372,7 +373,7 @@ def test_permeation_release_is_the_free_growth_of_one_element(perm_run):
     assert rel.loc[2, "diameter_mm"] / rim_diameter_of_mesh(sp.mesh) == pytest.approx(U[0, 0], rel=1e-9)
     assert abs(rel.loc[2, "edge_lift_um"]) < 0.1
     # wet weight: every element at V0 det U
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     sg = state.growth
     Vs = sg.solid_volume(rho)
     ww = FULL * (rho.water * (sg.V0 * np.linalg.det(U) - Vs) + sg.m_gag + sg.m_col + sg.m_other).sum()
@@ -381,7 +382,7 @@ def test_permeation_release_is_the_free_growth_of_one_element(perm_run):
 
 def test_permeation_slice_content_and_concentration_by_hand(perm_run):
     cfg, sp, state, t = perm_run
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     sg = state.growth
     U = sg.U[0]
     S = sp.mesh.layer >= sp.mesh.n_thickness - sp.mesh.n_thickness // 3     # supply-side third
@@ -408,7 +409,7 @@ def test_permeation_cc_equals_the_grown_material_point(perm_run):
     """Homogeneous grown element: transfer = diag(1, 1, lam_t) with T_zz = 0, then
     diag(1, 1, lam_t (1 - eps)); H_A, void ratio and the re-referenced (k0, M) in closed form."""
     cfg, sp, state, t = perm_run
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     gs = state.growth.mechanics(rho)
     prm = sp.params
     Tzz = lambda lam: homogeneous_cauchy(prm, np.diag([1.0, 1.0, lam]), gs.Hp[0], gs.Hc[0])[2, 2]
@@ -443,12 +444,12 @@ def drain_grown():
                                                  "rates_percent_per_day": {"stimulated": {"pg": 3.35, "col": 0.59}}}}},
                        n_thickness=6, n_radial=3)
     sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    rho = growth_params_from_config(cfg).rho
+    sg = SpecimenGrowth.day0(growth_params_from_config(cfg), sp.model.bases.vol, sp.F0c)
     x = bioreactor_state(cfg, sp, sg, rho)
     stim = sp.mesh.layer < 2
     for _ in range(4):
-        sg, _ = grow(sg, stim, cfg, sp.params)
+        sg, _ = grow(sg, stim, growth_params_from_config(cfg), sp.params)
         h = cfg.protocol.precompression.height_mm
         x, _ = drained_equilibrium(sp, x, sg.mechanics(rho), platen_from=h, platen_to=h, name="re-eq")
     res = pg.postgrowth_day(cfg, sp, DayState(4, x, sg), rho)

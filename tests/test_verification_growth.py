@@ -42,7 +42,7 @@ from scipy.optimize import brentq
 from threadpoolctl import threadpool_limits
 
 from cgfem.errors import InputError
-from cgfem.growth.state import Densities
+from cgfem.growth.params import growth_params_from_config
 from cgfem.io.rundir import check_resume, write_resolved_config
 from cgfem.mesh import quarter_disk
 from cgfem.protocol.runner import checkpoint_path, load_checkpoint, run_experiment
@@ -328,7 +328,7 @@ def test_permeation_trigger_grows_every_element_identically(perm_run):
                                    * comp.col.true_density_mg_per_mm3 * (1 + cc / 100) ** d, rtol=1e-13)
         np.testing.assert_array_equal(sg.stimulated_days, d)
         # identical constituent maps in every element (the FE sees a homogeneous material)
-        gs = sg.mechanics(Densities.from_config(cfg))
+        gs = sg.mechanics(growth_params_from_config(cfg).rho)
         assert np.ptp(gs.Hp, axis=0).max() < 1e-14 and np.ptp(gs.Hc, axis=0).max() < 1e-14
     # sensible daily pressure drop: rises every day (deposited solid lowers the void ratio)
     dp = [r["pressure_drop_MPa"] for r in fe.daily]

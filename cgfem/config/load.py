@@ -12,7 +12,6 @@ YAML 1.2) and rejects duplicate keys.
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
 import json
 import re
@@ -21,8 +20,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
+from cgfem.config.keys import did_you_mean, section, set_value, unknown_key
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError, InputError
 
@@ -91,7 +91,7 @@ def load_config_dict(data: Mapping[str, Any], overrides: Iterable[str] = ()) -> 
         raise ConfigError(f"config: expected a mapping of config keys, got {_show(data)}")
     merged = copy.deepcopy(dict(data))
     for key, value in parse_overrides(overrides):
-        _set_dotted(merged, key, value)
+        set_value(merged, key, value)
     try:
         return Config.model_validate(merged)
     except ValidationError as exc:
@@ -107,7 +107,7 @@ def parse_overrides(overrides: Iterable[str]) -> list[tuple[str, Any]]:
         if not sep or not key:
             problems.append(f"--set {item}: expected KEY=VALUE (e.g. protocol.growth.days=6), got {item!r}")
             continue
-        unknown = _unknown_key(key)
+        unknown = unknown_key(key)
         if unknown:
             problems.append(f"{unknown}, got --set {item}")
             continue
@@ -129,46 +129,6 @@ def dump_config(cfg: Config) -> str:
 def config_hash(cfg: Config) -> str:
     """sha256 (hex) of :func:`dump_config`; equal to the hash of ``config.resolved.yaml``."""
     return hashlib.sha256(dump_config(cfg).encode("utf-8")).hexdigest()
-
-
-# --------------------------------------------------------------------------- overrides
-def _set_dotted(data: dict, key: str, value: Any) -> None:
-    *parents, leaf = key.split(".")
-    node = data
-    for part in parents:
-        if not isinstance(node.get(part), dict):
-            node[part] = {}
-        node = node[part]
-    if isinstance(value, dict) and isinstance(node.get(leaf), dict):
-        node[leaf] = _deep_merge(node[leaf], value)
-    else:
-        node[leaf] = value
-
-
-def _deep_merge(base: dict, extra: dict) -> dict:
-    out = dict(base)
-    for k, v in extra.items():
-        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
-def _unknown_key(key: str) -> str | None:
-    """None if `key` is a dotted path of the schema, else 'key: expected a config key (did you mean ...)'."""
-    model: type[BaseModel] | None = Config
-    for depth, part in enumerate(key.split(".")):
-        fields = model.model_fields if model is not None else {}
-        if part not in fields:
-            prefix = ".".join(key.split(".")[:depth])
-            candidates = [f"{prefix}.{name}" if prefix else name for name in fields]
-            return f"{key}: expected a config key{_did_you_mean(key, candidates)}"
-        annotation = fields[part].annotation
-        model = annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
-    return None
-
-
-def _did_you_mean(word: str, candidates: Iterable[str]) -> str:
-    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]}?)" if close else ""
 
 
 # --------------------------------------------------------------------------- pydantic -> one line
@@ -203,25 +163,15 @@ def _describe(err: dict, key: str) -> str:
     if kind == "cgfem":
         return err["msg"]
     if kind == "extra_forbidden":
-        parent_model = _model_at(key.rsplit(".", 1)[0] if "." in key else "")
+        parent, _, leaf = key.rpartition(".")
+        parent_model = section(parent)
         allowed = list(parent_model.model_fields) if parent_model else []
-        leaf = key.rsplit(".", 1)[-1]
-        return f"expected one of {', '.join(allowed)}{_did_you_mean(leaf, allowed)}, got an unknown key"
+        return f"expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, got an unknown key"
     if kind == "missing":
         return "expected a value (this key is required), got nothing"
     what = _EXPECTED.get(kind)
     what = what.format(**{k: _fmt(v) for k, v in ctx.items()}) if what else f"a valid value ({err['msg']})"
     return f"expected {what}, got {_show(err['input'])}"
-
-
-def _model_at(dotted: str) -> type[BaseModel] | None:
-    model: Any = Config
-    for part in filter(None, dotted.split(".")):
-        field = model.model_fields.get(part) if model else None
-        model = field.annotation if field is not None else None
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            return None
-    return model
 
 
 def _dotted(loc: tuple) -> str:

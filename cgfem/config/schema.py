@@ -11,14 +11,15 @@ key raise a ``cgfem_cross`` error whose context lists ``(relative.key, message)`
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
-from pydantic_core import PydanticCustomError
+from pydantic import BaseModel, ConfigDict, Field, GetCoreSchemaHandler, field_validator, model_validator
+from pydantic_core import PydanticCustomError, core_schema
 
 __all__ = [
     "Collagen", "Composition", "Config", "Constituent", "Growth", "Material", "Mesh", "Newton",
-    "Output", "Permeability", "Permeation", "PG", "Postgrowth", "Precompression", "Protocol", "Rates",
+    "Output", "Permeability", "Permeation", "PerDay", "PG", "Postgrowth", "Precompression", "Protocol", "Rates",
     "RatesPercentPerDay", "Solver", "Specimen", "Stepping", "Trigger",
 ]
 
@@ -83,9 +84,18 @@ def _per_day(bound: str, limit: float):
     return check
 
 
-def per_day_value(value: float | tuple[float, ...], day: int) -> float:
-    """The value of a per-day key on `day` (a scalar applies to every day)."""
-    return float(value[day]) if isinstance(value, tuple) else float(value)
+@dataclass(frozen=True)
+class PerDay:
+    """Marks a key that takes one number or a list of per-day numbers (days 0..N), each
+    ``bound`` (``>=`` or ``>``) ``limit``; validates it (the `before` check of :func:`_per_day`) and
+    carries the bound for :func:`cgfem.config.keys.bounds`. The day's value:
+    :func:`cgfem.config.schedule.per_day_value`."""
+
+    bound: str
+    limit: float
+
+    def __get_pydantic_core_schema__(self, source: Any, handler: GetCoreSchemaHandler) -> Any:
+        return core_schema.no_info_before_validator_function(_per_day(self.bound, self.limit), handler(source))
 
 
 # --------------------------------------------------------------------------- specimen, mesh
@@ -204,16 +214,14 @@ class Material(_Section):
 
 # --------------------------------------------------------------------------- protocol
 class Precompression(_Section):
-    height_mm: float | tuple[float, ...] = Field(
+    height_mm: Annotated[float | tuple[float, ...], PerDay(">", 0.0)] = Field(
         0.25, description="supply platen position after precompression (mm), Sec. 2.6 (0.29 -> 0.25 mm, "
         "14%); or a list of protocol.growth.days + 1 per-day heights (day 0 .. N), the platen moved "
         "drained before a day whose height differs")
 
-    _height_per_day = field_validator("height_mm", mode="before")(_per_day(">", 0.0))
-
 
 class Permeation(_Section):
-    velocity_um_per_s: float | tuple[float, ...] = Field(
+    velocity_um_per_s: Annotated[float | tuple[float, ...], PerDay(">=", 0.0)] = Field(
         0.5, description="prescribed supply-face Darcy flux (um/s), Sec. 2.6; or a list of "
         "protocol.growth.days + 1 per-day values (day 0 .. N), 0 = a rest day without flow")
     ramp_s: float = Field(500.0, gt=0, description="duration of the linear flux ramp (s), Sec. 2.6 (transient mode)")
@@ -226,8 +234,6 @@ class Permeation(_Section):
                                                              "the supply pressure per step is below this (-)")
     hold_max_s: float = Field(20000.0, gt=0, description="longest transient hold before giving up (s)")
     dt_initial_s: float = Field(10.0, gt=0, description="first transient time step (s)")
-
-    _velocity_per_day = field_validator("velocity_um_per_s", mode="before")(_per_day(">=", 0.0))
 
 
 _THRESHOLDS = {"permeation_velocity": ("threshold_um_per_s", 0.25), "tresca": ("threshold_MPa", 0.07)}  # Sec. 2.5

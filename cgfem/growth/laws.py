@@ -13,39 +13,43 @@ day-0 mesh to kappa_r, docs/theory.md Sec. 4). It is the tissue's own volume, in
 day's confinement and permeation compaction (the trigger already carries the load), the volume of
 the unloaded tissue in which a lab measures concentrations (mg/ml), and the configuration in which
 the element growth routine deposits the mass. rho_a(day 0) = phi_a rho_a^T (Table 2) since
-det U = 1 on day 0, so nothing beyond the growth state (masses, U, V0) and the config is needed
-(checkpoints resume exactly). n = 0 is the constant law exactly.
+det U = 1 on day 0, so nothing beyond the growth state (masses, U, V0) and the growth parameters
+(:class:`cgfem.growth.params.GrowthParams`) is needed (checkpoints resume exactly). n = 0 is the constant law exactly.
 
 Collagen remodeling (`material.col.remodeling_percent_per_day` = r): the collagen constants
 mu, gamma1-3 and delta of every element scale by s = (1 - r/100)^(dt_days) per growth increment,
 stimulated or not: the state with d increments has s^d. The growth solve of day d and the
 re-equilibration that follows see the weakened network of the state with d + 1 increments; so the
 new stress-free configuration is the one of the weakened network (the element swells as crosslinks
-are lost). See docs/theory.md Sec. 4.
+are lost). See docs/theory.md Sec. 4. Growth computes the day's material
+(:func:`material_for_day`); the protocol gives it to the specimen
+(:func:`cgfem.protocol.material_day.apply_material_day`).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["collagen_factor", "element_rates", "set_material_day"]
+if TYPE_CHECKING:
+    from cgfem.constitutive.params import MaterialParams
+    from cgfem.growth.params import GrowthParams
+
+__all__ = ["collagen_factor", "element_rates", "material_for_day"]
 
 
-def element_rates(sg, stimulated: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray]:
+def element_rates(sg, stimulated: np.ndarray, gp: GrowthParams) -> tuple[np.ndarray, np.ndarray]:
     """(c_pg, c_col) per element in %/day for one growth increment of growth state `sg`."""
-    g = cfg.protocol.growth
-    r = g.rates_percent_per_day
-    cp = np.where(stimulated, r.stimulated.pg, r.unstimulated.pg)
-    cc = np.where(stimulated, r.stimulated.col, r.unstimulated.col)
-    if g.rate_law == "constant":
+    cp = np.where(stimulated, gp.stimulated.pg, gp.unstimulated.pg)
+    cc = np.where(stimulated, gp.stimulated.col, gp.unstimulated.col)
+    if gp.rate_law == "constant":
         return cp, cc
-    n = float(g.feedback_exponent)
-    comp = cfg.specimen.composition
+    n = gp.feedback_exponent
     V = sg.V0 * np.linalg.det(sg.U)                       # stress-free (grown) volume, mm^3
-    rho0_gag = comp.gag.volume_fraction * comp.gag.true_density_mg_per_mm3
-    rho0_col = comp.col.volume_fraction * comp.col.true_density_mg_per_mm3
+    rho0_gag = gp.day0_density("gag")
+    rho0_col = gp.day0_density("col")
     with np.errstate(divide="ignore", invalid="ignore"):
         fp = (rho0_gag / (sg.m_gag / V)) ** n
         fc = (rho0_col / (sg.m_col / V)) ** n
@@ -55,31 +59,18 @@ def element_rates(sg, stimulated: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarr
     return cp * fp, cc * fc
 
 
-def collagen_factor(cfg, day: int) -> float:
+def collagen_factor(gp: GrowthParams, day: int) -> float:
     """Scale of the collagen constants in the state with `day` growth increments."""
-    r = cfg.material.col.remodeling_percent_per_day
+    r = gp.remodeling_percent_per_day
     if r == 0.0 or day == 0:
         return 1.0
-    return float((1.0 - r / 100.0) ** (cfg.protocol.growth.dt_days * day))
+    return float((1.0 - r / 100.0) ** (gp.dt_days * day))
 
 
-def _scaled(params, s: float):
-    return replace(params, mu=params.mu * s, fib_mod=params.fib_mod * s)
-
-
-def set_material_day(sp, cfg, day: int) -> float:
-    """Give the specimen's material (sp.params and both assemblers) the collagen constants of the
-    state with `day` increments; returns the factor. The day-0 objects are kept and restored
-    unchanged for a factor of 1, so r = 0 is today's computation exactly."""
-    base = sp.__dict__.setdefault("_day0_material", (sp.params, sp.assembler.params,
-                                                     sp.free_assembler.params))
-    s = collagen_factor(cfg, day)
+def material_for_day(params: MaterialParams, gp: GrowthParams, day: int) -> MaterialParams:
+    """The material of the state with `day` increments: collagen constants (mu, fibre moduli) scaled
+    by :func:`collagen_factor`; `params` itself (the same object) for a factor of 1."""
+    s = collagen_factor(gp, day)
     if s == 1.0:
-        new = base
-    else:
-        new = tuple(_scaled(p, s) for p in base)
-    sp.params = new[0]
-    sp.assembler.params = new[1]
-    if sp.free_assembler is not sp.assembler:
-        sp.free_assembler.params = new[2]
-    return s
+        return params
+    return replace(params, mu=params.mu * s, fib_mod=params.fib_mod * s)

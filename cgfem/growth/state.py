@@ -11,25 +11,14 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from cgfem.constitutive import kernels as ck
 from cgfem.errors import NumericalError
-from cgfem.state import GrowthState
 from cgfem.growth.element_growth import constituent_maps, grow_elements
+from cgfem.growth.laws import element_rates
+from cgfem.growth.params import Densities, GrowthParams
+from cgfem.state import GrowthState
 
-
-@dataclass
-class Densities:
-    """True densities, mg/mm^3 (Table 2)."""
-
-    water: float
-    col: float
-    gag: float
-    other: float
-
-    @classmethod
-    def from_config(cls, cfg) -> "Densities":
-        c = cfg.specimen.composition
-        return cls(c.water.true_density_mg_per_mm3, c.col.true_density_mg_per_mm3,
-                   c.gag.true_density_mg_per_mm3, c.other.true_density_mg_per_mm3)
+__all__ = ["Densities", "GrowthReport", "SpecimenGrowth", "grow", "growth_increments"]
 
 
 @dataclass
@@ -48,14 +37,12 @@ class SpecimenGrowth:
     stimulated_days: np.ndarray  # (nel,) how many increments used the stimulated rates
 
     @classmethod
-    def day0(cls, cfg, V0: np.ndarray, F0c: np.ndarray) -> "SpecimenGrowth":
-        c = cfg.specimen.composition
+    def day0(cls, gp: GrowthParams, V0: np.ndarray, F0c: np.ndarray) -> "SpecimenGrowth":
+        """The day-0 state: U = F0p = I, F0c = the collagen prestretch, masses phi rho^T V0 (Table 2)."""
         nel = V0.size
         eye = np.tile(np.eye(3), (nel, 1, 1))
         return cls(eye.copy(), eye.copy(), np.tile(np.asarray(F0c, float), (nel, 1, 1)),
-                   c.gag.volume_fraction * c.gag.true_density_mg_per_mm3 * V0,
-                   c.col.volume_fraction * c.col.true_density_mg_per_mm3 * V0,
-                   c.other.volume_fraction * c.other.true_density_mg_per_mm3 * V0,
+                   gp.day0_density("gag") * V0, gp.day0_density("col") * V0, gp.day0_density("other") * V0,
                    V0.copy(), np.ones(nel), np.ones(nel), np.zeros(nel, dtype=np.int64))
 
     def solid_volume(self, rho: Densities) -> np.ndarray:
@@ -91,15 +78,13 @@ class GrowthReport:
     residual_MPa: float
 
 
-def grow(sg: SpecimenGrowth, stimulated: np.ndarray, cfg, params, tol=1e-12, max_iter=50
+def grow(sg: SpecimenGrowth, stimulated: np.ndarray, gp: GrowthParams, params, tol=1e-12, max_iter=50
          ) -> tuple[SpecimenGrowth, GrowthReport]:
-    """One growth increment of every element (the EGR), with the Table 1 rates."""
-    from cgfem.growth.laws import element_rates
-
-    g = cfg.protocol.growth
-    cp, cc = element_rates(sg, stimulated, cfg)        # Table 1, or the matrix-feedback law
-    Jp = growth_increments(cp, g.dt_days, g.increment)
-    Jc = growth_increments(cc, g.dt_days, g.increment)
+    """One growth increment of every element (the EGR) with the growth parameters `gp` and the
+    material `params` (:class:`cgfem.constitutive.params.MaterialParams`)."""
+    cp, cc = element_rates(sg, stimulated, gp)         # Table 1, or the matrix-feedback law
+    Jp = growth_increments(cp, gp.dt_days, gp.increment)
+    Jc = growth_increments(cc, gp.dt_days, gp.increment)
     bad = ~((Jp > 0) & (Jc > 0) & np.isfinite(Jp) & np.isfinite(Jc))
     if bad.any():
         worst = int(np.flatnonzero(bad)[0])
@@ -120,8 +105,6 @@ def grow(sg: SpecimenGrowth, stimulated: np.ndarray, cfg, params, tol=1e-12, max
                              f"grown configuration (first: element {worst})", step="growth")
     new = SpecimenGrowth(U, F0p, F0c, sg.m_gag * Jp, sg.m_col * Jc, sg.m_other.copy(), sg.V0,
                          sg.Jg_pg * Jp, sg.Jg_col * Jc, sg.stimulated_days + stimulated)
-    from cgfem.constitutive import kernels as ck
-
     T = np.empty((nel, 1, 3, 3))
     st = np.zeros((nel, 1), dtype=np.int8)
     ck.solid_cauchy(np.ascontiguousarray(U[:, None]), *constituent_maps(U, F0p, F0c),

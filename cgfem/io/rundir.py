@@ -18,6 +18,7 @@ import shutil
 from pathlib import Path
 
 from cgfem.config import dump_config, load_config
+from cgfem.config.schedule import resume_views
 from cgfem.errors import ConfigError, InputError
 from cgfem.io.atomic import atomic_write_text
 from cgfem.io.lock import LOCK_NAME, hold_lock
@@ -85,8 +86,7 @@ def check_resume(run_dir: Path, cfg) -> None:
         old = load_config(path)
     except ConfigError as exc:
         raise InputError(f"{path}: corrupt resolved config ({exc.messages[0]})") from None
-    from cgfem.protocol.schedule import resume_views   # per-day schedules: the shared days only
-
+    # per-day schedules are compared on the days both configs simulate
     changed = [key for key in _changed_keys(*resume_views(old, cfg))
                if not key.startswith(_RESUME_MAY_CHANGE)]
     if changed:

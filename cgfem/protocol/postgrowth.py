@@ -32,8 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from cgfem.errors import InputError, NumericalError
+from cgfem.growth.params import growth_params_from_config
 from cgfem.growth.state import Densities, SpecimenGrowth
 from cgfem.post import measures as pm
+from cgfem.protocol.material_day import apply_material_day
 from cgfem.protocol.postgrowth_solves import _columns, _current, compress, unload  # noqa: F401
 from cgfem.protocol.postgrowth_tables import (CC_COLUMNS, RELEASE_COLUMNS, SLICE_TAIL,  # noqa: F401
                                               ha_column, write_day_tables, write_released_vtu)
@@ -86,10 +88,9 @@ def _cc_point(sp, x, gs, dm, Vs, groups, n, planes, z_ref, h_ref, strain):
 def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) -> PostgrowthResult:
     """Transfer, confined compression, release and slicing of one checkpoint state (no files)."""
     t_all = time.perf_counter()
-    rho = rho or Densities.from_config(cfg)
-    from cgfem.growth.laws import set_material_day
-
-    set_material_day(sp, cfg, state.day)      # collagen remodeling: the network of day d
+    gp = growth_params_from_config(cfg)
+    rho = rho or gp.rho
+    apply_material_day(sp, gp, state.day)      # collagen remodeling: the network of day d
     mesh, model, prm = sp.mesh, sp.model, sp.params
     sg: SpecimenGrowth = state.growth
     gs = sg.mechanics(rho)
@@ -143,7 +144,7 @@ def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) 
     drain_rim = np.intersect1d(rim, mesh.nodes("drain"))
     V = pm.element_volumes(model.deformation(x_r), model.bases.dV)
     c = cfg.specimen.composition
-    sg0 = SpecimenGrowth.day0(cfg, sg.V0, sp.F0c)
+    sg0 = SpecimenGrowth.day0(gp, sg.V0, sp.F0c)
     wwi_e = pm.wet_weight(sg.V0, sg0.solid_volume(rho), sg0.m_gag + sg0.m_col + sg0.m_other, rho.water)
     comp = pm.slice_composition(groups, n, V=V, Vs=Vs, m_gag=sg.m_gag, m_col=sg.m_col,
                                 m_other=sg.m_other, wwi=wwi_e, rho_water=rho.water,
@@ -209,7 +210,7 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
         progress = Progress(False, max(days) if days else 0)
     if sp is None:
         sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
+    rho = growth_params_from_config(cfg).rho
     done = []
     for d in days:
         path = checkpoint_path(run_dir, d)

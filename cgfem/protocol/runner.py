@@ -16,17 +16,18 @@ from pathlib import Path
 import numpy as np
 
 from cgfem.errors import InputError, NumericalError, OutOfMemoryError
-from cgfem.growth.laws import set_material_day
+from cgfem.growth.params import GrowthParams, growth_params_from_config
 from cgfem.growth.state import Densities, SpecimenGrowth, grow
 from cgfem.growth.triggers import stimulated_mask
 from cgfem.io.tables import write_csv
 from cgfem.protocol.checkpoints import (DayState, checkpoint_path, last_checkpoint,  # noqa: F401
                                         load_checkpoint, load_warm_start, save_checkpoint)
 from cgfem.protocol.fields import daily_row, layer_profiles, platen_stress
+from cgfem.protocol.material_day import apply_material_day
 from cgfem.protocol.permeation import (drained_equilibrium, permeate_steady, permeate_transient,
                                        supply_pressure)
 from cgfem.protocol.progress import Progress
-from cgfem.protocol.schedule import platen_height_mm, velocity_um_per_s
+from cgfem.config.schedule import platen_height_mm, velocity_um_per_s
 from cgfem.protocol.specimen import Specimen, build_specimen, centroid_fields
 
 DAILY_COLUMNS = ["day", "pressure_drop_MPa", "supply_stress_zz_MPa", "max_tresca_MPa",
@@ -69,7 +70,7 @@ class RunContext:
     cfg: object
     run_dir: Path
     sp: Specimen
-    rho: Densities
+    gp: GrowthParams
     progress: Progress
     timers: Timers = field(default_factory=Timers)
     daily: list = field(default_factory=list)
@@ -77,13 +78,17 @@ class RunContext:
     vtu_entries: list = field(default_factory=list)
     steps: list = field(default_factory=list)
 
+    @property
+    def rho(self) -> Densities:
+        return self.gp.rho
+
 
 def start_state(ctx: RunContext) -> DayState:
     """Precompression of the day-0 specimen (drained, platen 0.29 -> 0.25 mm)."""
     sp, cfg = ctx.sp, ctx.cfg
     t0 = time.perf_counter()
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
-    set_material_day(sp, cfg, 0)
+    sg = SpecimenGrowth.day0(ctx.gp, sp.model.bases.vol, sp.F0c)
+    apply_material_day(sp, ctx.gp, 0)
     x = np.zeros(sp.model.ndof)
     h0 = platen_height_mm(cfg, 0)
     x, st = drained_equilibrium(
@@ -186,8 +191,8 @@ def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
     t0 = time.perf_counter()
     # collagen remodeling: the growth solve and the re-equilibration see the network of the
     # state with day + 1 increments (cgfem.growth.laws)
-    set_material_day(sp, cfg, state.day + 1)
-    sg, rep = grow(state.growth, stim, cfg, sp.params)
+    apply_material_day(sp, ctx.gp, state.day + 1)
+    sg, rep = grow(state.growth, stim, ctx.gp, sp.params)
     ctx.timers.growth_solve += time.perf_counter() - t0
     t0 = time.perf_counter()
     h = platen_height_mm(cfg, state.day)
@@ -250,7 +255,7 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
     set_threads(cfg.solver.threads)
     progress = Progress(quiet, n_days)
     sp = build_specimen(cfg)
-    ctx = RunContext(cfg, run_dir, sp, Densities.from_config(cfg), progress)
+    ctx = RunContext(cfg, run_dir, sp, growth_params_from_config(cfg), progress)
     ctx._warm_base = None
     if resume:
         from cgfem.protocol.recovery import find_resume_point
@@ -273,7 +278,7 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
         warm, ctx._warm_base = rp.warm, rp.warm_base
     try:
         while state.day <= n_days:
-            set_material_day(sp, cfg, state.day)
+            apply_material_day(sp, ctx.gp, state.day)
             t_day = time.perf_counter()
             t0 = time.perf_counter()
             x_perm, st = permeation_day(ctx, state, warm)
@@ -329,7 +334,7 @@ def draw_figures(run_dir, log=None) -> None:
     from cgfem.errors import CgfemError
 
     try:
-        from cgfem.io.plots import plot_run
+        from cgfem.figures import plot_run
 
         res = plot_run(run_dir)
     except (CgfemError, ImportError, ValueError, OSError) as exc:

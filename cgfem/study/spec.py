@@ -16,15 +16,16 @@ that keeps the four fractions summing to 1 (``balance: water``).
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from cgfem.config.load import (_describe, _did_you_mean, _dotted, _Loader, _show, _unknown_key,
-                               _yaml_problem, load_config_dict)
+from cgfem.config.keys import Bounds, bounds, did_you_mean, get, key_type, schema_field, set_value, unknown_key
+from cgfem.config.load import _describe, _dotted, _Loader, _show, _yaml_problem, load_config_dict
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError
 from cgfem.study.sampling import Dist, grid_points, sample_values
@@ -153,7 +154,7 @@ def load_study_dict(data: dict, root: Path | str = ".", path: Path | None = None
     base_raw = load_config(base_path)              # the base alone must be valid (its own messages)
     merged = base_raw.model_dump(mode="json")
     for key, value in spec.set_.items():
-        _set_dotted(merged, key, value)
+        set_value(merged, key, value)
     base_cfg = load_config_dict(merged)            # base + set
     base_data = base_cfg.model_dump(mode="json")
     problems = _check_vary(spec, base_data)
@@ -176,70 +177,13 @@ def _check_name(spec: StudySpec) -> list[str]:
 def _check_set(spec: StudySpec) -> list[str]:
     problems = []
     for key in spec.set_:
-        msg = _unknown_key(key)
+        msg = unknown_key(key)
         if msg:
             problems.append(f"set.{msg}, got {key!r}")
-        elif _leaf(key) is None:
+        elif schema_field(key) is None:
             problems.append(f"set.{key}: expected a config key with a value, got a section "
                             f"(give its keys, e.g. {key}.<key>)")
     return problems
-
-
-def _leaf(key: str):
-    """FieldInfo of a dotted config key that holds a value (None for a section)."""
-    model: Any = Config
-    info = None
-    for part in key.split("."):
-        if model is None or part not in model.model_fields:
-            return None
-        info = model.model_fields[part]
-        ann = info.annotation
-        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
-    return None if model is not None else info
-
-
-def _number_field(info) -> str | None:
-    """'float', 'int' or None (neither) for a field annotation."""
-    def kinds(ann):
-        if get_origin(ann) is Annotated:
-            return kinds(get_args(ann)[0])
-        if get_origin(ann) in (Union, getattr(__import__("types"), "UnionType", Union)):
-            return set().union(*(kinds(a) for a in get_args(ann)))
-        return {ann}
-
-    k = kinds(info.annotation)
-    if float in k:
-        return "float"
-    if int in k and bool not in k:
-        return "int"
-    return None
-
-
-def _bounds(info) -> tuple[tuple[float, bool] | None, tuple[float, bool] | None]:
-    """((lower, strict), (upper, strict)) from the field's constraints (None where unbounded)."""
-    lo = hi = None
-    metas = list(info.metadata)
-    ann = info.annotation
-    for arg in get_args(ann) or ():
-        if get_origin(arg) is Annotated:
-            for m in get_args(arg)[1:]:
-                metas += list(getattr(m, "metadata", [m]))
-    for m in metas:
-        for attr, is_lo, strict in (("gt", True, True), ("ge", True, False), ("lt", False, True), ("le", False, False)):
-            v = getattr(m, attr, None)
-            if v is not None:
-                if is_lo:
-                    lo = (float(v), strict)
-                else:
-                    hi = (float(v), strict)
-    return lo, hi
-
-
-def _get_dotted(data: dict, key: str):
-    node = data
-    for part in key.split("."):
-        node = node.get(part) if isinstance(node, dict) else None
-    return node
 
 
 def _fmt(v) -> str:
@@ -253,11 +197,11 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
     varied_fractions = []
     for i, e in enumerate(spec.vary):
         at = f"vary[{i}]"
-        msg = _unknown_key(e.key)
+        msg = unknown_key(e.key)
         if msg:
             problems.append(f"{at}.key: {msg.split(': ', 1)[1]}, got {e.key!r}")
             continue
-        info = _leaf(e.key)
+        info = schema_field(e.key)
         if info is None:
             problems.append(f"{at}.key: expected a config key with a value, got the section {e.key!r}")
             continue
@@ -266,7 +210,7 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
         seen[e.key] = i
         if e.key in spec.set_:
             problems.append(f"{at}.key: expected a key not fixed in set, got {e.key!r} (remove it from set)")
-        base_value = _get_dotted(base, e.key)
+        base_value = get(base, e.key, None)
         if isinstance(base_value, (list, tuple, dict)):
             problems.append(f"{at}.key: expected a scalar config key, got the list-valued key {e.key!r} "
                             f"(varying per-day or list values is not supported)")
@@ -331,8 +275,8 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
 
 def _check_distribution(at: str, e: VaryEntry, info) -> list[str]:
     p: list[str] = []
-    kind = _number_field(info)
-    if kind != "float":
+    kind = key_type(info)
+    if kind not in ("float", "per_day"):
         what = "an integer key (vary it with values)" if kind == "int" else "a key that is not a number"
         return [f"{at}.distribution: expected a real-valued config key for a distribution, got {e.key!r}, {what}"]
     if e.distribution == "uniform":
@@ -355,23 +299,24 @@ def _check_distribution(at: str, e: VaryEntry, info) -> list[str]:
         p.append(f"{at}.high: expected a number > low = {_fmt(e.low)}, got {_fmt(e.high)}")
     if p:
         return p
-    lo_b, hi_b = _bounds(info)
-    tail = _tails(e, lo_b, hi_b)
-    for side, bound, name in (("low", lo_b, "below"), ("high", hi_b, "above")):
-        if bound is None:
+    b = bounds(info)
+    tail = _tails(e, b)
+    for side, bound, strict, name in (("low", b.lower, b.lower_open, "below"),
+                                      ("high", b.upper, b.upper_open, "above")):
+        if not math.isfinite(bound):
             continue
-        b, strict = bound
         op = (">" if strict else ">=") if side == "low" else ("<" if strict else "<=")
         given = getattr(e, side)
         if given is not None:
-            bad = (given < b or (given == b and strict)) if side == "low" else (given > b or (given == b and strict))
+            bad = (given < bound or (given == bound and strict)) if side == "low" else \
+                (given > bound or (given == bound and strict))
             if bad:
-                p.append(f"{at}.{side}: expected a number {op} {_fmt(b)} ({e.key} must be {op} {_fmt(b)}), "
-                         f"got {_fmt(given)}")
+                p.append(f"{at}.{side}: expected a number {op} {_fmt(bound)} ({e.key} must be {op} "
+                         f"{_fmt(bound)}), got {_fmt(given)}")
         elif tail[side] > TAIL_TOLERANCE:
-            p.append(f"{at}.{side}: expected a truncation {side} {op} {_fmt(b)} ({e.key} must be {op} {_fmt(b)}; "
-                     f"this {e.distribution} distribution puts {tail[side]:.2g} of its probability {name}), "
-                     f"got nothing")
+            p.append(f"{at}.{side}: expected a truncation {side} {op} {_fmt(bound)} ({e.key} must be {op} "
+                     f"{_fmt(bound)}; this {e.distribution} distribution puts {tail[side]:.2g} of its "
+                     f"probability {name}), got nothing")
     if not p and e.distribution != "uniform":
         d = _dist(e)
         lo, hi = d.cdf_bounds()
@@ -381,29 +326,29 @@ def _check_distribution(at: str, e: VaryEntry, info) -> list[str]:
     return p
 
 
-def _dist(e: VaryEntry, bounds=None) -> Dist:
-    """The entry's distribution; `bounds` (from the key's schema) truncate where low/high are not
+def _dist(e: VaryEntry, key_bounds: Bounds | None = None) -> Dist:
+    """The entry's distribution; `key_bounds` (from the key's schema) truncate where low/high are not
     given (only reached when the tail beyond the bound is below TAIL_TOLERANCE)."""
     if e.distribution == "uniform":
         return Dist("uniform", low=e.low, high=e.high)
     sd = e.sd if e.sd is not None else abs(e.cv * e.mean)
     low, high = e.low, e.high
-    if bounds is not None:
-        lo_b, hi_b = bounds
-        if low is None and lo_b is not None and not (e.distribution == "lognormal" and lo_b[0] <= 0):
-            low = lo_b[0]
-        if high is None and hi_b is not None:
-            high = hi_b[0]
+    if key_bounds is not None:
+        lo_b, hi_b = key_bounds.lower, key_bounds.upper
+        if low is None and math.isfinite(lo_b) and not (e.distribution == "lognormal" and lo_b <= 0):
+            low = lo_b
+        if high is None and math.isfinite(hi_b):
+            high = hi_b
     return Dist(e.distribution, mean=e.mean, sd=sd, low=low, high=high)
 
 
-def _tails(e: VaryEntry, lo_b, hi_b) -> dict[str, float]:
+def _tails(e: VaryEntry, b: Bounds) -> dict[str, float]:
     """Probability of the untruncated distribution below the lower / above the upper bound of the key."""
     if e.distribution == "uniform":
         return {"low": 0.0, "high": 0.0}
     d = Dist(e.distribution, mean=e.mean, sd=e.sd if e.sd is not None else abs(e.cv * e.mean)).frozen()
-    low = float(d.cdf(lo_b[0])) if lo_b is not None else 0.0
-    high = float(d.sf(hi_b[0])) if hi_b is not None else 0.0
+    low = float(d.cdf(b.lower)) if math.isfinite(b.lower) else 0.0
+    high = float(d.sf(b.upper)) if math.isfinite(b.upper) else 0.0
     return {"low": low, "high": high}
 
 
@@ -418,7 +363,7 @@ def _build_cases(study: Study) -> None:
     if n_cases > MAX_CASES:
         raise ConfigError(f"vary: expected at most {MAX_CASES} cases, got {n_cases} "
                           f"({len(points)} grid points x {n_samples} samples)")
-    draws = (sample_values([_dist(e, _bounds(_leaf(e.key))) for e in sampled], spec.design, n_samples, spec.seed)
+    draws = (sample_values([_dist(e, bounds(e.key)) for e in sampled], spec.design, n_samples, spec.seed)
              if sampled else None)
     balance = next((e.balance for e in spec.vary if e.balance), None)
     columns = [e.key for e in spec.vary]
@@ -442,7 +387,7 @@ def _build_cases(study: Study) -> None:
             if "solver.threads" not in spec.set_:
                 data["solver"]["threads"] = 1
             for key, value in values.items():
-                _set_dotted(data, key, value)
+                set_value(data, key, value)
             if bal_key:
                 comp = data["specimen"]["composition"]
                 others = sum(comp[c]["volume_fraction"] for c in CONSTITUENTS if c != balance)
@@ -466,16 +411,6 @@ def _build_cases(study: Study) -> None:
         raise ConfigError(problems)
 
 
-def _set_dotted(data: dict, key: str, value: Any) -> None:
-    *parents, leaf = key.split(".")
-    node = data
-    for part in parents:
-        if not isinstance(node.get(part), dict):
-            node[part] = {}
-        node = node[part]
-    node[leaf] = value
-
-
 # ------------------------------------------------------------------------------------------- messages
 _STUDY_FIELDS = {"": StudySpec, "vary": VaryEntry, "power": PowerSpec}
 
@@ -489,7 +424,7 @@ def _messages(exc: ValidationError) -> list[str]:
             model = _STUDY_FIELDS.get(parent.split("[")[0], StudySpec)
             allowed = [f.alias or n for n, f in model.model_fields.items()]
             leaf = key.rsplit(".", 1)[-1]
-            lines.append(f"{key}: expected one of {', '.join(allowed)}{_did_you_mean(leaf, allowed)}, "
+            lines.append(f"{key}: expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, "
                          f"got an unknown key")
         else:
             lines.append(f"{key or 'study'}: {_describe(err, key)}")

@@ -12,9 +12,12 @@ decides both values, so a resumed run repeats an uninterrupted one.
 
 from __future__ import annotations
 
-from cgfem.config.schema import per_day_value
+__all__ = ["per_day_value", "platen_height_mm", "resume_views", "schedule_table", "velocity_um_per_s"]
 
-__all__ = ["platen_height_mm", "velocity_um_per_s", "schedule_table"]
+
+def per_day_value(value: float | tuple[float, ...], day: int) -> float:
+    """The value of a per-day key on `day` (a scalar applies to every day)."""
+    return float(value[day]) if isinstance(value, tuple) else float(value)
 
 
 def velocity_um_per_s(cfg, day: int) -> float:
