@@ -34,22 +34,16 @@ RATES = ("protocol.growth.rates_percent_per_day.unstimulated.pg",
 
 
 def synthetic(cfg, seed: int, noise: float):
+    from cgfem.config.keys import get
     from cgfem.fit import Measurement, Model
 
     proto = [Measurement(0, d, m, s, "slices", 0.0, 1.0) for d in (6, 12) for m in
              ("gag_per_wwi", "col_per_wwi") for s in ("S", "M", "D")]
-    truth = Model(cfg, proto, list(RATES))(np.array([_get(cfg, k) for k in RATES]))
+    truth = Model(cfg, proto, list(RATES))(np.array([float(get(cfg, k)) for k in RATES]))
     rng = np.random.default_rng(seed)
     sd = noise * np.abs(truth)
     return [Measurement(i + 2, m.day, m.measure, m.slice, m.table, float(v + s * rng.standard_normal()),
                         float(s)) for i, (m, v, s) in enumerate(zip(proto, truth, sd))]
-
-
-def _get(cfg, key):
-    obj = cfg
-    for p in key.split("."):
-        obj = getattr(obj, p)
-    return float(obj)
 
 
 def main(argv=None) -> int:
@@ -62,6 +56,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from cgfem.config import load_config
+    from cgfem.config.keys import get
     from cgfem.fit import fit, write_outputs
     from cgfem.protocol.runner import run_experiment
 
@@ -71,7 +66,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:                       # warm-up
         run_experiment(cfg.model_copy(update={"output": cfg.output.model_copy(
             update={"vtu": False, "figures": False})}), tmp, quiet=True)
-    true = np.array([_get(cfg, k) for k in RATES])
+    true = np.array([float(get(cfg, k)) for k in RATES])
     start = [f"{k}={v * a.start_factor:.6g}" for k, v in zip(RATES, true)]
     cfg0 = load_config(ROOT / "configs" / "paper_shear.yaml", sets + start)
     print("| seed | key | true | start | fitted | standard error | within 2 SE |")
@@ -83,7 +78,7 @@ def main(argv=None) -> int:
         res = fit(cfg0, data, list(RATES))
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-        for k, t, s0, est, se in zip(RATES, true, cfg0 and [_get(cfg0, k) for k in RATES],
+        for k, t, s0, est, se in zip(RATES, true, cfg0 and [float(get(cfg0, k)) for k in RATES],
                                      res.estimate, res.standard_error):
             print(f"| {seed} | {k.split('per_day.')[1]} | {t:.4g} | {s0:.4g} | {est:.4f} | {se:.4f} | "
                   f"{'yes' if abs(est - t) <= 2 * se else 'NO'} |")

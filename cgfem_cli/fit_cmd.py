@@ -1,6 +1,6 @@
 """``cgfem fit DATA.csv CONFIG --param KEY...``: least-squares calibration (cgfem.fit).
 
-Registered by cgfem_cli.main with ``cli.add_command(fit)``. Every input (config, --set, --param,
+Registered by cgfem_cli.main with ``cli.add_command(fit)``; shared helpers from cgfem_cli.common. Every input (config, --set, --param,
 DATA.csv) is checked before the output folder is touched; bad input exits 2 with one line.
 """
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.main import _handle_errors, config_argument, out_option, set_option
+from cgfem_cli.common import config_argument, handle_errors, out_option, set_option
 
 
 @click.command("fit")
@@ -29,7 +29,7 @@ from cgfem_cli.main import _handle_errors, config_argument, out_option, set_opti
                    "meshes; results do not depend on it).")
 @click.option("--no-figure", is_flag=True, help="Skip fit.png.")
 @click.option("--quiet", "-q", is_flag=True, help="Print only the result table.")
-@_handle_errors
+@handle_errors
 def fit(data, config, params, overrides, out, max_evaluations, threads, no_figure, quiet, where):
     """Fit config keys to DATA.csv (day, measure, slice, value, sd).
 
@@ -40,6 +40,7 @@ def fit(data, config, params, overrides, out, max_evaluations, threads, no_figur
     Use --set mesh.kind=axisymmetric for the fast path.
     """
     from cgfem.config import load_config
+    from cgfem.config.keys import short_name
     from cgfem.fit import check_params, load_data
 
     cfg = load_config(config, overrides)
@@ -66,7 +67,7 @@ def fit(data, config, params, overrides, out, max_evaluations, threads, no_figur
     if len(keys) > 1:
         click.echo("correlation:")
         for k, row in zip(keys, result.correlation):
-            click.echo(f"  {k.split('.')[-2] + '.' + k.split('.')[-1]:24s} "
+            click.echo(f"  {short_name(k):24s} "
                        + " ".join(f"{v:6.3f}" if math.isfinite(v) else "   nan" for v in row))
     click.echo(f"chi2 = {result.chi2:.4g}, dof = {result.dof}, reduced chi2 = {result.reduced_chi2:.4g}; "
                f"{result.evaluations} model runs, {result.wall_s:.1f} s")

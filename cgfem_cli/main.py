@@ -7,91 +7,18 @@ exit code (2 bad input, 3 numerical failure); Ctrl-C exits 130; other exceptions
 
 from __future__ import annotations
 
-import functools
-import sys
 from pathlib import Path
 
 import click
 
-CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
-
-
-def _print_version(ctx: click.Context, _param, value: bool) -> None:
-    if value and not ctx.resilient_parsing:
-        from cgfem import __version__
-
-        click.echo(f"cgfem {__version__}")
-        ctx.exit()
-
-
-def _handle_errors(func):
-    """Map CgfemError to 'error: ...' lines + its exit code, KeyboardInterrupt to 130.
-
-    The command gets a ``where`` dict and puts ``where["run_dir"]`` there once its folder holds
-    results, so that exit 3 and 130 can say where the finished days are.
-    """
-
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        from cgfem.errors import CgfemError, ConfigError
-
-        where: dict[str, Path] = {}
-        try:
-            return func(*args, where=where, **kwargs)
-        except ConfigError as exc:
-            _fail(exc.messages, exc.exit_code)
-        except CgfemError as exc:
-            lines = str(exc).splitlines() or [type(exc).__name__]
-            if exc.exit_code == 3 and "run_dir" in where:
-                lines[-1] += f" (finished results are kept in {where['run_dir']})"
-            _fail(lines, exc.exit_code)
-        except KeyboardInterrupt:
-            kept = f"; finished days are kept in {where['run_dir']}" if "run_dir" in where else ""
-            _fail([f"interrupted{kept}"], 130)
-        except MemoryError as exc:   # outside a run's day loop (which reports it itself): exit 3
-            from cgfem.errors import OutOfMemoryError
-
-            line = str(OutOfMemoryError.from_memory_error(exc))
-            if "run_dir" in where:
-                line += f" (finished results are kept in {where['run_dir']})"
-            _fail([line], 3)
-
-    return wrapper
-
-
-def _fail(lines: list[str], code: int) -> None:
-    for line in lines:
-        click.echo(f"error: {_printable(line)}", err=True)
-    sys.exit(code)
-
-
-def _printable(line: str) -> str:
-    """One line whatever the user typed: control characters (form feed, CR, NUL ...) as escapes."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(line))
-
-
-def _check_resources(cfg):
-    """The size and memory estimate of `cfg`; exit 2 (one line naming mesh) if it cannot fit."""
-    from cgfem.resources import check_resources
-
-    return check_resources(cfg)
-
-
-set_option = click.option(
-    "--set", "overrides", multiple=True, metavar="KEY=VALUE",
-    help="Override a config key, e.g. --set protocol.permeation.velocity_um_per_s=0.35 (repeatable; "
-         "VALUE is YAML: 0.35, [0.1, 0.2], tresca).")
-config_argument = click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
-fast_option = click.option(
-    "--fast", is_flag=True,
-    help="Run every trial on the axisymmetric fast path (the same as --set mesh.kind=axisymmetric): "
-         "exact for the confined growth protocol these searches run.")
-out_option = click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-                          help="Output folder [default: results/<name>].")
-
+from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_option, handle_errors,
+                              out_option, print_version, set_option)
+from cgfem_cli.fit_cmd import fit
+from cgfem_cli.plot_cmd import plot
+from cgfem_cli.study_cmd import power, study
 
 @click.group(context_settings=CONTEXT)
-@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_print_version,
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=print_version,
               help="Show the version and exit.")
 def cli() -> None:
     """Cartilage growth FE model: explants grown in a steady-state permeation bioreactor."""
@@ -104,7 +31,7 @@ def cli() -> None:
 @click.option("--overwrite", is_flag=True, help="Delete an existing output folder first.")
 @click.option("--resume", is_flag=True, help="Continue an earlier run from its last checkpoint.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
-@_handle_errors
+@handle_errors
 def run(config, out, overrides, overwrite, resume, quiet, where):
     """Run the whole protocol of CONFIG.
 
@@ -116,7 +43,7 @@ def run(config, out, overrides, overwrite, resume, quiet, where):
 
     check_run_flags(overwrite, resume)
     cfg = load_config(config, overrides)
-    _check_resources(cfg)
+    check_resources(cfg)
     from cgfem.protocol.runner import run_experiment  # numerics load only now, before anything is written
 
     run_dir = prepare_run_dir(out, cfg.name, overwrite=overwrite, resume=resume)
@@ -136,7 +63,7 @@ def run(config, out, overrides, overwrite, resume, quiet, where):
 @click.option("--day", "days", type=int, multiple=True, metavar="N",
               help="Growth day whose checkpoint is tested (repeatable) [default: postgrowth.days].")
 @set_option
-@_handle_errors
+@handle_errors
 def postgrow(run_dir, days, overrides, where):
     """Postgrowth tests on the checkpoints of RUN_DIR.
 
@@ -155,7 +82,7 @@ def postgrow(run_dir, days, overrides, where):
     late = [d for d in days if not 0 <= d <= cfg.protocol.growth.days]
     if late:
         raise InputError(f"--day {late[0]}: expected a day in 0..protocol.growth.days = {cfg.protocol.growth.days}")
-    _check_resources(cfg)
+    check_resources(cfg)
     from cgfem.protocol.runner import run_postgrowth
 
     hold_lock(run_dir)
@@ -167,7 +94,7 @@ def postgrow(run_dir, days, overrides, where):
 @cli.command()
 @config_argument
 @set_option
-@_handle_errors
+@handle_errors
 def validate(config, overrides, where):
     """Print the resolved CONFIG or its errors.
 
@@ -178,7 +105,7 @@ def validate(config, overrides, where):
     from cgfem.config import dump_config, load_config
 
     cfg = load_config(config, overrides)
-    est = _check_resources(cfg)
+    est = check_resources(cfg)
     click.echo(dump_config(cfg), nl=False)
     for line in est.lines():
         click.echo(f"# {line}")
@@ -188,7 +115,7 @@ def validate(config, overrides, where):
 @config_argument
 @set_option
 @out_option
-@_handle_errors
+@handle_errors
 def material(config, overrides, out, where):
     """Day-0 material point: F0c and confined compression.
 
@@ -212,7 +139,7 @@ def material(config, overrides, out, where):
 
 
 @cli.command()
-@_handle_errors
+@handle_errors
 @click.option("--markdown", is_flag=True, help="Print the README's key table (markdown) instead.")
 def schema(markdown, where):
     """Print the JSON schema of the config.
@@ -243,7 +170,7 @@ def _design_search(kind, config, out, overrides, tol, upper, where, fast=False):
     from cgfem.io.rundir import prepare_run_dir, write_resolved_config
 
     cfg = load_config(config, list(overrides) + (["mesh.kind=axisymmetric"] if fast else []))
-    _check_resources(cfg)
+    check_resources(cfg)
     from cgfem import design as dz
 
     run_dir = prepare_run_dir(out, f"{cfg.name}_design_{kind.replace('-', '_')}", overwrite=True)
@@ -273,38 +200,35 @@ def _design_search(kind, config, out, overrides, tol, upper, where, fast=False):
         click.echo(f"result: {name} = {best:.4f} (tolerance {tol:g}); table in {csv}")
 
 
-@design.command("min-precompression")
-@config_argument
-@out_option
-@set_option
-@fast_option
-@click.option("--tol", type=float, default=0.0025, show_default=True,
-              help="Bisection tolerance on the precompression strain (fraction).")
-@click.option("--max-strain", type=float, default=0.3, show_default=True,
-              help="Upper end of the search (fraction of specimen.height_mm).")
-@_handle_errors
-def min_precompression(config, out, overrides, fast, tol, max_strain, where):
-    """Smallest precompression keeping the supply face in compression on every day.
+def _design_command(kind: str, doc: str, tol: float, tol_help: str, upper_option: str, upper: float,
+                    upper_help: str):
+    """`cgfem design KIND CONFIG`: the bisection of :func:`_design_search` with its two numbers."""
+    def command(config, out, overrides, fast, tol, upper, where):
+        _design_search(kind, config, out, overrides, tol, upper, where, fast)
+
+    command.__name__ = kind.replace("-", "_")
+    command.__doc__ = doc
+    decorators = [handle_errors,
+                  click.option(upper_option, "upper", type=float, default=upper, show_default=True,
+                               help=upper_help),
+                  click.option("--tol", type=float, default=tol, show_default=True, help=tol_help),
+                  fast_option, set_option, out_option, config_argument, design.command(kind)]
+    for decorate in decorators:
+        command = decorate(command)
+    return command
+
+
+min_precompression = _design_command(
+    "min-precompression", """Smallest precompression keeping the supply face in compression on every day.
 
     Each trial runs CONFIG's whole growth protocol (no postgrowth) with
     protocol.precompression.height_mm = specimen.height_mm (1 - strain).
-    """
-    _design_search("min-precompression", config, out, overrides, tol, max_strain, where, fast)
-
-
-@design.command("max-velocity")
-@config_argument
-@out_option
-@set_option
-@fast_option
-@click.option("--tol", type=float, default=0.005, show_default=True,
-              help="Bisection tolerance on the velocity (um/s).")
-@click.option("--max-velocity", "v_max", type=float, default=2.0, show_default=True,
-              help="Upper end of the search (um/s).")
-@_handle_errors
-def max_velocity(config, out, overrides, fast, tol, v_max, where):
-    """Largest permeation velocity with a steady state on every growth day."""
-    _design_search("max-velocity", config, out, overrides, tol, v_max, where, fast)
+    """, 0.0025, "Bisection tolerance on the precompression strain (fraction).",
+    "--max-strain", 0.3, "Upper end of the search (fraction of specimen.height_mm).")
+max_velocity = _design_command(
+    "max-velocity", """Largest permeation velocity with a steady state on every growth day.""",
+    0.005, "Bisection tolerance on the velocity (um/s).",
+    "--max-velocity", 2.0, "Upper end of the search (um/s).")
 
 
 @cli.command()
@@ -317,7 +241,7 @@ def max_velocity(config, out, overrides, fast, tol, v_max, where):
 @click.option("--only", multiple=True, help="Run only these runs (day0, day0_transient, permeation, "
               "shear, day0_holmes_mow, permeation_holmes_mow, shear_holmes_mow); repeatable.")
 @click.option("--no-figures", is_flag=True, help="Skip the figures.")
-@_handle_errors
+@handle_errors
 def paper(out, configs_dir, quick, only, no_figures, where):
     """Reproduce the paper: its five specimens, the day-20 run, figures and REPORT.md."""
     from cgfem.paper import run_paper
@@ -332,7 +256,7 @@ def paper(out, configs_dir, quick, only, no_figures, where):
 
 @cli.command()
 @click.argument("root", type=click.Path(file_okay=False, path_type=Path))
-@_handle_errors
+@handle_errors
 def report(root, where):
     """(Re)write ROOT/REPORT.md from the tables of the paper runs in ROOT."""
     from cgfem.report import write_report
@@ -340,16 +264,9 @@ def report(root, where):
     click.echo(f"wrote {write_report(root)}")
 
 
+for _command in (plot, study, power, fit):        # commands defined in their own modules
+    cli.add_command(_command)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    # `python -m cgfem_cli.main`: run the importable module's cli, whose command modules
-    # (plot, study, power, fit) import helpers from cgfem_cli.main and register on it
-    from cgfem_cli.main import cli as _cli
-
-    _cli()
-else:
-    from cgfem_cli.fit_cmd import fit  # noqa: E402  (commands defined in their own modules)
-    from cgfem_cli.plot_cmd import plot  # noqa: E402
-    from cgfem_cli.study_cmd import power, study  # noqa: E402
-
-    for _command in (plot, study, power, fit):
-        cli.add_command(_command)
+    cli()

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.main import _handle_errors
+from cgfem_cli.common import fail, handle_errors
 
 
 @click.command("study")
@@ -27,7 +27,7 @@ from cgfem_cli.main import _handle_errors
 @click.option("--samples", type=click.IntRange(min=1), default=None, metavar="N",
               help="Replace the study's samples (e.g. a quick pilot of a large Monte Carlo).")
 @click.option("--dry-run", is_flag=True, help="Validate and list the cases; write nothing.")
-@_handle_errors
+@handle_errors
 def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_run, where):
     """Run a parameter study or Monte Carlo of STUDY_FILE.
 
@@ -59,9 +59,7 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
         res = run_study(st, out_dir, workers=workers, scheduler=scheduler, resume=resume,
                         log=lambda m: click.echo(m, err=True))
     except KeyboardInterrupt:
-        from cgfem_cli.main import _fail
-
-        _fail([f"interrupted; finished cases are kept in {out_dir} (continue with --resume)"], 130)
+        fail([f"interrupted; finished cases are kept in {out_dir} (continue with --resume)"], 130)
     click.echo(f"done: {res.done} done, {res.no_steady_state} no_steady_state, {res.failed} failed "
                f"({res.skipped} skipped) in {res.wall_s:.1f} s on {res.workers} workers; table "
                f"{out_dir / 'study.csv'}")
@@ -79,7 +77,7 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for power.csv and the figures [default: STUDY_DIR].")
 @click.option("--no-figures", is_flag=True, help="Write power.csv only.")
-@_handle_errors
+@handle_errors
 def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, where):
     """Specimens per group to detect each predicted difference.
 
@@ -90,7 +88,7 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
     import yaml
 
     from cgfem.errors import InputError
-    from cgfem.study.power import run_power
+    from cgfem.study.power_run import run_power
 
     user = {}
     for item in meas:

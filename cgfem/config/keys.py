@@ -6,7 +6,7 @@ and onto a config's values, used by the loader's ``--set``, ``cgfem fit --param`
 
 Values: ``get(obj, key, default)`` on a :class:`Config` (attributes) or a plain mapping (a
 ``model_dump`` or YAML), ``set_value(data, key, value)`` on a plain mapping (missing sections are
-created; a mapping value is merged into an existing section).
+created; a mapping value is merged into an existing section), ``short_name(key)`` (its last two parts).
 Schema: ``section(dotted)`` (the section model at a dotted path), ``schema_field(key)`` (the pydantic field
 of a key holding a value, None for sections and unknown keys), ``leaf_keys()``,
 ``unknown_key(key)`` (None, or the one-line message with a did-you-mean), ``key_type(key)`` and
@@ -37,7 +37,7 @@ from pydantic.fields import FieldInfo
 from cgfem.config.schema import Config, PerDay
 
 __all__ = ["Bounds", "bounds", "did_you_mean", "get", "key_type", "leaf_keys", "schema_field", "section",
-           "set_value", "unknown_key"]
+           "set_value", "short_name", "unknown_key"]
 
 _MISSING = object()
 
@@ -58,6 +58,11 @@ def get(obj: Any, key: str, default: Any = _MISSING) -> Any:
         else:
             return default
     return node
+
+
+def short_name(key: str) -> str:
+    """The last two parts of a dotted key, for tables and logs (``stimulated.pg``)."""
+    return ".".join(key.split(".")[-2:])
 
 
 def set_value(data: dict, key: str, value: Any) -> None:

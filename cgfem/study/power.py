@@ -1,4 +1,4 @@
-"""Specimens per group needed to detect the predicted differences (`cgfem power`).
+"""Specimens per group needed to detect the predicted differences (`cgfem power`): the tests and the table.
 
 The test assumed: a **two-sided, two-sample Student t-test with pooled variance and equal group
 sizes n** (independent specimens in each group, e.g. day-0 controls vs day-d grown specimens; the
@@ -20,14 +20,12 @@ from __future__ import annotations
 import fnmatch
 import math
 from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 
 from cgfem.errors import InputError
 
-__all__ = ["DEFAULT_MEASUREMENT_SD", "KEY_OUTCOMES", "POWER_COLUMNS", "measurement_sd", "n_per_group",
-           "power_table", "power_two_sample", "run_power"]
+__all__ = ["DEFAULT_MEASUREMENT_SD", "KEY_OUTCOMES", "POWER_COLUMNS", "PowerOptions", "measurement_sd",
+           "n_paired", "n_per_group", "power_paired", "power_table", "power_two_sample", "sd_value"]
 
 TEST = "two-sided two-sample Student t-test, pooled variance, equal n (noncentral t)"
 TEST_PAIRED = "two-sided paired t-test of within-specimen D - S differences, n specimens (noncentral t)"
@@ -120,11 +118,11 @@ def measurement_sd(outcome: str, mean_a: float, user: dict | None = None) -> flo
     rules = list((user or {}).items()) + DEFAULT_MEASUREMENT_SD
     for pattern, value in rules:
         if fnmatch.fnmatchcase(outcome, pattern):
-            return _sd_value(value, mean_a, pattern)
+            return sd_value(value, mean_a, pattern)
     return 0.0
 
 
-def _sd_value(value, mean_a: float, pattern: str) -> float:
+def sd_value(value, mean_a: float, pattern: str) -> float:
     if isinstance(value, str):
         text = value.strip()
         if not text.endswith("%"):
@@ -139,26 +137,6 @@ def _sd_value(value, mean_a: float, pattern: str) -> float:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
         raise InputError(f"measurement_sd.{pattern}: expected a number >= 0, got {value!r}")
     return float(value)
-
-
-def load_study_table(study_dir: Path):
-    """(done rows of study.csv, the study's resolved mapping)."""
-    import pandas as pd
-    import yaml
-
-    study_dir = Path(study_dir)
-    csv, resolved = study_dir / "study.csv", study_dir / "study.resolved.yaml"
-    if not csv.is_file() or not resolved.is_file():
-        raise InputError(f"{study_dir}: expected a study folder (study.csv and study.resolved.yaml from "
-                         f"'cgfem study'), got none")
-    try:
-        df = pd.read_csv(csv)
-        spec = yaml.safe_load(resolved.read_text(encoding="utf-8"))
-    except (ValueError, yaml.YAMLError) as exc:
-        raise InputError(f"{csv}: corrupt study table ({exc})") from None
-    if "status" not in df.columns:
-        raise InputError(f"{csv}: expected a status column, got {', '.join(df.columns[:5])} ...")
-    return df[df["status"] == "done"].reset_index(drop=True), spec
 
 
 def _outcomes(df) -> dict[tuple[int, str], np.ndarray]:
@@ -276,42 +254,3 @@ def power_table(df_a, df_b=None, opt: PowerOptions | None = None, grid_keys=(), 
         for col in ("n_per_group", "first_day_n_within_max"):
             table[col] = table[col].astype("Int64")
     return table
-
-
-# ----------------------------------------------------------------------------------------- command
-def run_power(study_dir: Path, other_dir: Path | None = None, out_dir: Path | None = None,
-              alpha: float | None = None, power: float | None = None, n_max: int | None = None,
-              measurement: dict | None = None, figures: bool = True):
-    """power.csv (+ figures) for a study folder (and a second one to compare with)."""
-    df_a, spec = load_study_table(study_dir)
-    df_b = load_study_table(other_dir)[0] if other_dir is not None else None
-    ps = (spec or {}).get("power") or {}
-    user = dict(measurement or {})
-    for k, v in (ps.get("measurement_sd") or {}).items():
-        user.setdefault(k, v)
-    opt = PowerOptions(alpha if alpha is not None else ps.get("alpha", 0.05),
-                       power if power is not None else ps.get("power", 0.8),
-                       n_max if n_max is not None else ps.get("n_max", 30), user)
-    if not 0 < opt.alpha < 1:
-        raise InputError(f"--alpha: expected a number in (0, 1), got {opt.alpha}")
-    if not 0 < opt.power < 1:
-        raise InputError(f"--power: expected a number in (0, 1), got {opt.power}")
-    if opt.n_max < 2:
-        raise InputError(f"--n-max: expected an integer >= 2, got {opt.n_max}")
-    if len(df_a) < 2:
-        raise InputError(f"{study_dir}: expected at least 2 finished ('done') cases for SDs, got {len(df_a)}")
-    for k, v in user.items():
-        _sd_value(v, 1.0, k)               # bad values fail before anything is written
-    grid = lambda sp: [e["key"] for e in (sp or {}).get("vary", []) if "values" in e]  # noqa: E731
-    spec_b = load_study_table(other_dir)[1] if other_dir is not None else None
-    table = power_table(df_a, df_b, opt, grid(spec), grid(spec_b))
-    out_dir = Path(out_dir) if out_dir is not None else Path(study_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "power.csv"
-    table.to_csv(path, index=False, float_format="%.6g")
-    figs = []
-    if figures and len(table):
-        from cgfem.study.power_plots import plot_power
-
-        figs = plot_power(table, out_dir, opt)
-    return table, path, figs, opt

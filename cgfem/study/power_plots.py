@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cgfem.io.atomic import atomic_path
 from cgfem.study.power import KEY_OUTCOMES, n_per_group
 
 COMPARISON_TITLES = {"day_vs_day0": "day d vs day 0 (same protocol)",
@@ -17,6 +18,7 @@ EFFECT_N_CAP = 200
 
 
 def plot_power(table, out_dir: Path, opt) -> list[Path]:
+    """power_n_vs_day.png and (if a key outcome is in the table) power_n_vs_effect.png in `out_dir`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -48,21 +50,12 @@ def plot_power(table, out_dir: Path, opt) -> list[Path]:
         ax.axhline(opt.n_max, color="k", ls="--", lw=0.8)
         ax.text(0.02, opt.n_max * 1.05, f"n_max = {opt.n_max}", transform=ax.get_yaxis_transform(), fontsize=8)
         ax.text(0.02, top * 0.88, "x: n > n_max", transform=ax.get_yaxis_transform(), fontsize=8)
-        ax.set_yscale("log")
-        ax.set_ylim(1.5, top * 1.07 ** len(series) * 1.2)
-        _integer_ticks(ax)
-        ax.set_xlabel("growth day d (-)")
-        ax.set_ylabel("specimens per group n (-)")
+        _n_axis(ax, top * 1.07 ** len(series) * 1.2, "growth day d (-)", "specimens per group n (-)")
         ax.set_title(COMPARISON_TITLES[comp], fontsize=10)
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"Specimens per group for a two-sided two-sample t-test, alpha = {opt.alpha:g}, "
-                 f"power = {opt.power:g}", fontsize=10)
-    fig.tight_layout()
-    p = out_dir / "power_n_vs_day.png"
-    fig.savefig(p, dpi=120)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(plt, fig, out_dir / "power_n_vs_day.png",
+                       f"Specimens per group for a two-sided two-sample t-test, alpha = {opt.alpha:g}, "
+                       f"power = {opt.power:g}", 10))
 
     # n vs effect at the last day of each key outcome
     panels = []
@@ -88,31 +81,38 @@ def plot_power(table, out_dir: Path, opt) -> list[Path]:
                 ax.axvline(pred, color="r", lw=0.8)
                 ax.text(pred, EFFECT_N_CAP * 0.9, " model", color="r", fontsize=7, va="top")
             unit = label[label.find("(") + 1:label.find(")")] if "(" in label else "-"
-            ax.set_xlabel(f"|effect| ({unit})")
-            ax.set_ylabel("n per group (-)")
-            ax.set_yscale("log")
-            ax.set_ylim(1.5, EFFECT_N_CAP * 1.2)
-            _integer_ticks(ax)
+            _n_axis(ax, EFFECT_N_CAP * 1.2, f"|effect| ({unit})", "n per group (-)")
             ax.set_title(f"{label.split(' (')[0]}: {label.split(', ')[-1]}, day {int(r['day'])}", fontsize=8)
-            ax.grid(True, which="both", alpha=0.3)
         for ax in list(axes.flat)[len(panels):]:
             ax.axis("off")
-        fig.suptitle(f"n vs effect size (SDs from the study incl. measurement error), alpha = {opt.alpha:g}, "
-                     f"power = {opt.power:g}; dashed: n_max", fontsize=9)
-        fig.tight_layout()
-        p = out_dir / "power_n_vs_effect.png"
-        fig.savefig(p, dpi=120)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_save(plt, fig, out_dir / "power_n_vs_effect.png",
+                           f"n vs effect size (SDs from the study incl. measurement error), alpha = "
+                           f"{opt.alpha:g}, power = {opt.power:g}; dashed: n_max", 9))
     return paths
 
 
-def _integer_ticks(ax) -> None:
+def _n_axis(ax, top: float, xlabel: str, ylabel: str) -> None:
+    """A logarithmic n axis from 1.5 to `top` with integer ticks, labels and a grid."""
     from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_yscale("log")
+    ax.set_ylim(1.5, top)
     ax.yaxis.set_major_locator(FixedLocator([2, 3, 5, 10, 20, 30, 50, 100, 200, 500]))
     ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def _save(plt, fig, path: Path, title: str, fontsize: int) -> Path:
+    """Title, layout, the PNG written atomically, the figure closed."""
+    fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def _na(v) -> bool:

@@ -1,0 +1,184 @@
+"""What `cgfem fit` writes: fit.csv, residuals.csv, fit.json, config.fitted.yaml and fit.png.
+
+Every file is written atomically (:mod:`cgfem.io.atomic`). ``model_curves`` runs the fitted config
+once with postgrowth on every day for the figure's lines.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from cgfem.config.keys import set_value
+from cgfem.fit.data import Measurement
+from cgfem.fit.objective import REL_STEP
+from cgfem.fit.solve import FitResult
+from cgfem.io.atomic import atomic_path, atomic_write_text, write_json
+
+__all__ = ["fitted_config", "measure_label", "model_curves", "plot_fit", "write_outputs"]
+
+
+def fitted_config(cfg, result: FitResult):
+    from cgfem.config import load_config_dict
+
+    d = cfg.model_dump()
+    for k, v, ok in zip(result.keys, result.estimate, result.identifiable):
+        if ok:
+            set_value(d, k, float(v))
+    d["name"] = f"{cfg.name}_fitted"[:100]
+    fitted = [f"{k} = {v:.6g}" for k, v, ok in zip(result.keys, result.estimate, result.identifiable) if ok]
+    d["description"] = (cfg.description + " | " if cfg.description else "") + \
+        "cgfem fit: " + (", ".join(fitted) if fitted else "no identifiable key changed")
+    return load_config_dict(d)
+
+
+def write_outputs(out_dir: Path, cfg, result: FitResult, figure: bool = True, curves: bool = True,
+                  threads: int = 1) -> dict:
+    from cgfem.config import dump_config
+    from cgfem.io.tables import write_csv
+
+    out_dir = Path(out_dir)
+    rows = result.parameter_rows()
+    write_csv(out_dir / "fit.csv", rows, list(rows[0]))
+    res_rows = result.residual_rows()
+    write_csv(out_dir / "residuals.csv", res_rows, list(res_rows[0]))
+    atomic_write_text(out_dir / "config.fitted.yaml", dump_config(fitted_config(cfg, result)))
+
+    def clean(v):
+        if isinstance(v, (np.floating, float)):
+            return float(v) if math.isfinite(v) else None
+        if isinstance(v, np.ndarray):
+            return [clean(a) for a in v.tolist()] if v.ndim == 1 else [[clean(a) for a in r] for r in v.tolist()]
+        if isinstance(v, (np.bool_,)):
+            return bool(v)
+        return v
+
+    info = {
+        "parameters": [{k: clean(v) for k, v in r.items()} for r in rows],
+        "correlation": {"keys": result.keys, "matrix": clean(result.correlation)},
+        "scaled_singular_values": clean(result.singular_values),
+        "condition_number": clean(result.condition_number),
+        "chi2": result.chi2, "dof": result.dof, "reduced_chi2": clean(result.reduced_chi2),
+        "standard_errors": "from (J^T J)^-1 with the data sd taken as known; standard_error_scaled "
+                           "multiplies by sqrt(reduced_chi2)",
+        "unidentifiable_combinations": result.unidentifiable_combinations,
+        "notes": result.notes, "optimizer": {"success": result.success, "message": result.message,
+                                             "relative_step": REL_STEP},
+        "evaluations": result.evaluations, "wall_s": round(result.wall_s, 3),
+        "model_wall_s": round(result.model_wall_s, 3),
+        "mesh_kind": cfg.mesh.kind,
+        "residuals": [{k: clean(v) for k, v in r.items()} for r in res_rows],
+    }
+    write_json(out_dir / "fit.json", info)
+    if figure:
+        c = model_curves(fitted_config(cfg, result), result.data, threads) if curves else None
+        plot_fit(out_dir / "fit.png", result, c)
+    return info
+
+
+_UNITS = [("_per_wwi", "mg/mg"), ("_per_wwf", "mg/mg"), ("_m2_per_Pa_s", "m$^2$/(Pa s)"),
+          ("_um_per_s", "µm/s"), ("_MPa", "MPa"), ("_um", "µm"), ("_mm", "mm"), ("_mg", "mg")]
+_NAMES = {"gag_per_wwi": "GAG content GAG/WWI", "col_per_wwi": "COL content COL/WWI",
+          "gag_per_wwf": "GAG concentration GAG/WWF", "col_per_wwf": "COL concentration COL/WWF",
+          "height_mm": "released height", "diameter_mm": "released diameter", "edge_lift_um": "edge lift",
+          "pressure_drop_MPa": "pressure drop", "k0_m2_per_Pa_s": "k0", "M": "M"}
+
+
+def measure_label(measure: str) -> str:
+    """Axis label with the unit of an output column (e.g. 'GAG content GAG/WWI (mg/mg)')."""
+    name = _NAMES.get(measure)
+    if name is None and measure.startswith("H_A_") and measure.endswith("_MPa"):
+        name = f"H_A at {measure[4:-4]} % strain"
+    for suffix, unit in _UNITS:
+        if measure.endswith(suffix):
+            return f"{name or measure[: -len(suffix)]} ({unit})"
+    return f"{name or measure} (-)"
+
+
+def model_curves(cfg, data: list[Measurement], threads: int = 1) -> dict:
+    """The model of `cfg` on every day 0..N for the data's (table, measure, slice): one run with
+    postgrowth on every day if slice or release data are fitted. {(measure, slice): (days, values)}."""
+    from cgfem.io.tables import read_csv_rows
+    from cgfem.protocol.runner import run_experiment
+
+    d = cfg.model_dump()
+    needs_post = any(m.table != "daily" for m in data)
+    d["postgrowth"]["days"] = list(range(cfg.protocol.growth.days + 1)) if needs_post else []
+    d["output"].update(vtu=False, figures=False)
+    d["solver"]["threads"] = int(threads)
+    from cgfem.config import load_config_dict
+
+    c = load_config_dict(d)
+    tmp = Path(tempfile.mkdtemp(prefix="cgfem_fit_"))
+    try:
+        run_experiment(c, tmp, quiet=True, postgrowth=needs_post)
+        tables = {t: read_csv_rows(tmp / "tables" / f"{t}.csv") for t in {m.table for m in data}}
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    out = {}
+    for m in data:
+        key = (m.measure, m.slice)
+        if key in out:
+            continue
+        rows = sorted((r for r in tables[m.table] if (r.get("slice", "") or "") == m.slice),
+                      key=lambda r: int(r["day"]))
+        out[key] = (np.array([int(r["day"]) for r in rows]), np.array([float(r[m.measure]) for r in rows]))
+    return out
+
+
+def plot_fit(path: Path, result: FitResult, curves: dict | None = None) -> Path:
+    """One panel per measure: data +- sd (per slice), the fitted model at the data days (squares)
+    and, if given, the fitted model on every day (lines)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = {}
+    for m, y0, y in zip(result.data, result.model_initial, result.model_fitted):
+        groups.setdefault(m.measure, []).append((m, y0, y))
+    n = len(groups)
+    ncol = min(n, 3)
+    nrow = math.ceil(n / ncol)
+    lines = [f"{k}: " + (f"{v:.4g} ± {se:.2g}" if ok else "not identifiable")
+             for k, v, se, ok in zip(result.keys, result.estimate, result.standard_error, result.identifiable)]
+    head = 0.15 + 0.13 * len(lines)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 3.7 * nrow + head), squeeze=False)
+    colors = {"S": "tab:blue", "M": "tab:green", "D": "tab:red", "total": "black", "": "black"}
+    order = {"S": 0, "M": 1, "D": 2, "total": 3}
+    for ax, (measure, items) in zip(axes.flat, groups.items()):
+        slices = sorted({m.slice for m, _, _ in items}, key=lambda s: (order.get(s, 9), s))
+        for k, sl in enumerate(slices):
+            its = [t for t in items if t[0].slice == sl]
+            c = colors.get(sl, f"C{k}")
+            tag = f" {sl}" if sl else ""
+            days = np.array([m.day for m, _, _ in its], float)
+            off = 0.1 * (k - (len(slices) - 1) / 2)
+            ax.errorbar(days + off, [m.value for m, _, _ in its], yerr=[m.sd for m, _, _ in its],
+                        fmt="o", color=c, ms=4, capsize=2, alpha=0.85, label=f"data{tag} (± sd)")
+            if curves and (measure, sl) in curves:
+                cd, cv = curves[(measure, sl)]
+                ax.plot(cd, cv, "-", color=c, lw=1.3, label=f"fitted model{tag}")
+            else:
+                fitted = {m.day: y for m, _, y in its}
+                md = sorted(fitted)
+                ax.plot(md, [fitted[d] for d in md], "s--", color=c, ms=5, mfc="none", lw=1,
+                        label=f"fitted model{tag}")
+        ax.set_xlabel("growth day (days)")
+        ax.set_ylabel(measure_label(measure))
+        ax.set_title(measure, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle(f"cgfem fit, reduced chi-square {result.reduced_chi2:.3g}\n" + "\n".join(lines),
+                 fontsize=8, y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 1 - head / (3.7 * nrow + head)))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    return path

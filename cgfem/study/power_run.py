@@ -1,0 +1,71 @@
+"""`cgfem power STUDY_DIR [OTHER_DIR]`: read the study folders, write power.csv and the figures.
+
+The statistics are :mod:`cgfem.study.power`, the figures :mod:`cgfem.study.power_plots`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cgfem.errors import InputError
+from cgfem.io.atomic import atomic_path
+from cgfem.study.power import PowerOptions, power_table, sd_value
+from cgfem.study.power_plots import plot_power
+
+__all__ = ["load_study_table", "run_power"]
+
+
+def load_study_table(study_dir: Path):
+    """(done rows of study.csv, the study's resolved mapping)."""
+    import pandas as pd
+    import yaml
+
+    study_dir = Path(study_dir)
+    csv, resolved = study_dir / "study.csv", study_dir / "study.resolved.yaml"
+    if not csv.is_file() or not resolved.is_file():
+        raise InputError(f"{study_dir}: expected a study folder (study.csv and study.resolved.yaml from "
+                         f"'cgfem study'), got none")
+    try:
+        df = pd.read_csv(csv)
+        spec = yaml.safe_load(resolved.read_text(encoding="utf-8"))
+    except (ValueError, yaml.YAMLError) as exc:
+        raise InputError(f"{csv}: corrupt study table ({exc})") from None
+    if "status" not in df.columns:
+        raise InputError(f"{csv}: expected a status column, got {', '.join(df.columns[:5])} ...")
+    return df[df["status"] == "done"].reset_index(drop=True), spec
+
+
+
+def run_power(study_dir: Path, other_dir: Path | None = None, out_dir: Path | None = None,
+              alpha: float | None = None, power: float | None = None, n_max: int | None = None,
+              measurement: dict | None = None, figures: bool = True):
+    """power.csv (+ figures) for a study folder (and a second one to compare with)."""
+    df_a, spec = load_study_table(study_dir)
+    df_b = load_study_table(other_dir)[0] if other_dir is not None else None
+    ps = (spec or {}).get("power") or {}
+    user = dict(measurement or {})
+    for k, v in (ps.get("measurement_sd") or {}).items():
+        user.setdefault(k, v)
+    opt = PowerOptions(alpha if alpha is not None else ps.get("alpha", 0.05),
+                       power if power is not None else ps.get("power", 0.8),
+                       n_max if n_max is not None else ps.get("n_max", 30), user)
+    if not 0 < opt.alpha < 1:
+        raise InputError(f"--alpha: expected a number in (0, 1), got {opt.alpha}")
+    if not 0 < opt.power < 1:
+        raise InputError(f"--power: expected a number in (0, 1), got {opt.power}")
+    if opt.n_max < 2:
+        raise InputError(f"--n-max: expected an integer >= 2, got {opt.n_max}")
+    if len(df_a) < 2:
+        raise InputError(f"{study_dir}: expected at least 2 finished ('done') cases for SDs, got {len(df_a)}")
+    for k, v in user.items():
+        sd_value(v, 1.0, k)               # bad values fail before anything is written
+    grid = lambda sp: [e["key"] for e in (sp or {}).get("vary", []) if "values" in e]  # noqa: E731
+    spec_b = load_study_table(other_dir)[1] if other_dir is not None else None
+    table = power_table(df_a, df_b, opt, grid(spec), grid(spec_b))
+    out_dir = Path(out_dir) if out_dir is not None else Path(study_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "power.csv"
+    with atomic_path(path) as tmp:
+        table.to_csv(tmp, index=False, float_format="%.6g")
+    figs = plot_power(table, out_dir, opt) if figures and len(table) else []
+    return table, path, figs, opt
