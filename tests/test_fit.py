@@ -93,6 +93,30 @@ def test_parameters_stay_inside_their_schema_bounds():
     assert 0.0 <= res.estimate[0] <= 2 * res.standard_error[0] + 1e-12
 
 
+def test_identifiability_of_linear_models():
+    """Closed forms: a full-rank J gives SE = sqrt(diag (J^T J)^-1) whatever the typical scales; two
+    proportional columns are one unidentifiable combination (v = (2, -1)/sqrt(5) for b = 2 a); a zero
+    column is insensitive."""
+    from cgfem.fit.solve import identifiability, insensitive
+
+    J = np.array([[2.0, 0.0], [0.0, 4.0], [0.0, 0.0]])
+    keys, x = ["k.a", "k.b"], np.array([1.0, 1.0])
+    for typ in (np.ones(2), np.array([3.0, 0.5])):
+        dead, notes = insensitive(J, typ, keys, x)
+        assert not dead.any() and notes == []
+        r = identifiability(J, typ, keys, dead, x)
+        assert r.identifiable.all() and r.combinations == []
+        np.testing.assert_allclose(r.standard_error, np.sqrt(np.diag(np.linalg.inv(J.T @ J))), rtol=1e-14)
+        np.testing.assert_allclose(r.correlation, np.eye(2), atol=1e-15)
+    J = np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [3.0, 6.0, 0.0]])
+    keys, x, typ = ["k.a", "k.b", "k.c"], np.ones(3), np.ones(3)
+    dead, notes = insensitive(J, typ, keys, x)
+    assert dead.tolist() == [False, False, True] and "k.c: not identifiable" in notes[0]
+    r = identifiability(J, typ, keys, dead, x)
+    assert not r.identifiable.any() and np.isinf(r.standard_error).all()
+    assert r.combinations in (["0.89 k.a - 0.45 k.b"], ["- 0.89 k.a + 0.45 k.b"])   # the sign of v is free
+
+
 def test_unidentifiable_rate_is_reported_not_estimated():
     """Permeation trigger: every element is stimulated, so the unstimulated rate never enters the
     model: a zero Jacobian column, reported as not identifiable (estimate NaN, SE inf), kept at its

@@ -190,6 +190,24 @@ def test_released_section_is_the_y0_plane():
     assert values.shape == (12,)
 
 
+def test_released_section_of_quads_equals_that_of_hexahedra():
+    """An axisymmetric released VTU (the meridian's quads in y = 0) and a quarter-disk one (hexahedra)
+    with the same section are read alike: the same faces (node ids, ordered around each face), values,
+    points and displacements."""
+    import meshio
+
+    hexes = released_mesh(nx=4, ny=2, nz=3)
+    faces, values, pts, u = plots.released_section(hexes, "phi_pg_norm")
+    perm = np.random.default_rng(3).permutation(len(faces))
+    quads = meshio.Mesh(hexes.points, [("quad", faces[perm][:, ::-1])], point_data=hexes.point_data,
+                        cell_data={"phi_pg_norm": [values[perm]]})
+    qf, qv, qp, qu = plots.released_section(quads, "phi_pg_norm")
+    np.testing.assert_array_equal(qf, faces[perm])
+    np.testing.assert_array_equal(qv, values[perm])
+    np.testing.assert_array_equal(qp, pts)
+    np.testing.assert_array_equal(qu, u)
+
+
 def test_nonuniform_scaling_keeps_a_uniform_stretch_true():
     """An affine (uniform) deformation has no non-uniform part: any scale draws the true deformed section."""
     rng = np.random.default_rng(0)

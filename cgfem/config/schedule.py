@@ -12,7 +12,15 @@ decides both values, so a resumed run repeats an uninterrupted one.
 
 from __future__ import annotations
 
-__all__ = ["per_day_value", "platen_height_mm", "resume_views", "schedule_table", "velocity_um_per_s"]
+import copy
+
+from cgfem.config.keys import get, key_type, leaf_keys, set_value
+
+__all__ = ["PER_DAY_KEYS", "per_day_value", "platen_height_mm", "resume_views", "schedule_table",
+           "velocity_um_per_s"]
+
+#: the keys that take a number or a list of per-day numbers (marked in the schema)
+PER_DAY_KEYS = tuple(k for k in leaf_keys() if key_type(k) == "per_day")
 
 
 def per_day_value(value: float | tuple[float, ...], day: int) -> float:
@@ -38,12 +46,9 @@ def schedule_table(cfg) -> list[tuple[int, float, float]]:
 
 def _expand(dump: dict, cfg, n_days: int) -> dict:
     """`dump` (cfg.model_dump()) with the per-day keys as lists over days 0 .. n_days."""
-    out = {**dump, "protocol": {**dump["protocol"]}}
-    perm = {**out["protocol"]["permeation"]}
-    pre = {**out["protocol"]["precompression"]}
-    perm["velocity_um_per_s"] = [velocity_um_per_s(cfg, d) for d in range(n_days + 1)]
-    pre["height_mm"] = [platen_height_mm(cfg, d) for d in range(n_days + 1)]
-    out["protocol"]["permeation"], out["protocol"]["precompression"] = perm, pre
+    out = copy.deepcopy(dump)
+    for key in PER_DAY_KEYS:
+        set_value(out, key, [per_day_value(get(cfg, key), d) for d in range(n_days + 1)])
     return out
 
 

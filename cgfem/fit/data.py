@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cgfem.errors import InputError
+from cgfem.post.measures import slice_names
+from cgfem.protocol.postgrowth_tables import RELEASE_COLUMNS, SLICE_TAIL, ha_column
 
 __all__ = ["DAILY_MEASURES", "DATA_COLUMNS", "Measurement", "load_data", "measures"]
 
@@ -34,8 +36,6 @@ class Measurement:
 
 def measures(cfg) -> dict[str, tuple[str, ...]]:
     """Measures by table: slices (need a slice), release and daily (slice empty)."""
-    from cgfem.protocol.postgrowth_tables import RELEASE_COLUMNS, SLICE_TAIL, ha_column
-
     slices = tuple(ha_column(e) for e in cfg.postgrowth.cc_strains) + tuple(SLICE_TAIL)
     release = tuple(c for c in RELEASE_COLUMNS if c not in ("day", "wall_s"))
     return {"slices": slices, "release": release, "daily": DAILY_MEASURES}
@@ -43,8 +43,6 @@ def measures(cfg) -> dict[str, tuple[str, ...]]:
 
 def load_data(path: Path, cfg) -> list[Measurement]:
     """Read and check DATA.csv against `cfg`; InputError (one line naming file, line, column)."""
-    from cgfem.post.measures import slice_names
-
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such data file")

@@ -18,10 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from cgfem.config import load_config_dict
 from cgfem.config.keys import bounds as param_bounds
 from cgfem.config.keys import get, key_type, schema_field, set_value, short_name, unknown_key
 from cgfem.errors import ConfigError, InputError, NumericalError
 from cgfem.fit.data import Measurement
+from cgfem.io.tables import read_csv_rows
 
 __all__ = ["REL_STEP", "Model", "check_params", "jacobian", "param_bounds", "steps"]
 
@@ -68,8 +70,6 @@ class Model:
         self.wall_s = 0.0
 
     def config(self, x):
-        from cgfem.config import load_config_dict
-
         d = json.loads(json.dumps(self.base))      # a deep copy of plain values
         for k, v in zip(self.keys, x):
             set_value(d, k, float(v))
@@ -83,8 +83,7 @@ class Model:
         key = tuple(float(v) for v in x)
         if key in self.cache:
             return self.cache[key]
-        from cgfem.io.tables import read_csv_rows
-        from cgfem.protocol.runner import run_experiment
+        from cgfem.protocol.runner import run_experiment     # numerics load only for a model run
 
         cfg = self.config(x)
         t0 = time.perf_counter()

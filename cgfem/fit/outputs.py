@@ -13,18 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
+from cgfem.config import dump_config, load_config_dict
 from cgfem.config.keys import set_value
 from cgfem.fit.data import Measurement
 from cgfem.fit.objective import REL_STEP
 from cgfem.fit.solve import FitResult
 from cgfem.io.atomic import atomic_path, atomic_write_text, write_json
+from cgfem.io.tables import read_csv_rows, write_csv
 
 __all__ = ["fitted_config", "measure_label", "model_curves", "plot_fit", "write_outputs"]
 
 
 def fitted_config(cfg, result: FitResult):
-    from cgfem.config import load_config_dict
-
     d = cfg.model_dump()
     for k, v, ok in zip(result.keys, result.estimate, result.identifiable):
         if ok:
@@ -38,9 +38,6 @@ def fitted_config(cfg, result: FitResult):
 
 def write_outputs(out_dir: Path, cfg, result: FitResult, figure: bool = True, curves: bool = True,
                   threads: int = 1) -> dict:
-    from cgfem.config import dump_config
-    from cgfem.io.tables import write_csv
-
     out_dir = Path(out_dir)
     rows = result.parameter_rows()
     write_csv(out_dir / "fit.csv", rows, list(rows[0]))
@@ -102,16 +99,13 @@ def measure_label(measure: str) -> str:
 def model_curves(cfg, data: list[Measurement], threads: int = 1) -> dict:
     """The model of `cfg` on every day 0..N for the data's (table, measure, slice): one run with
     postgrowth on every day if slice or release data are fitted. {(measure, slice): (days, values)}."""
-    from cgfem.io.tables import read_csv_rows
-    from cgfem.protocol.runner import run_experiment
+    from cgfem.protocol.runner import run_experiment     # numerics load only for a model run
 
     d = cfg.model_dump()
     needs_post = any(m.table != "daily" for m in data)
     d["postgrowth"]["days"] = list(range(cfg.protocol.growth.days + 1)) if needs_post else []
     d["output"].update(vtu=False, figures=False)
     d["solver"]["threads"] = int(threads)
-    from cgfem.config import load_config_dict
-
     c = load_config_dict(d)
     tmp = Path(tempfile.mkdtemp(prefix="cgfem_fit_"))
     try:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cgfem.errors import InputError
+from cgfem.study.outcomes import split_outcome
 
 __all__ = ["DEFAULT_MEASUREMENT_SD", "KEY_OUTCOMES", "POWER_COLUMNS", "PowerOptions", "measurement_sd",
            "n_paired", "n_per_group", "power_paired", "power_table", "power_two_sample", "sd_value"]
@@ -140,8 +141,6 @@ def sd_value(value, mean_a: float, pattern: str) -> float:
 
 
 def _outcomes(df) -> dict[tuple[int, str], np.ndarray]:
-    from cgfem.study.outcomes import split_outcome
-
     out = {}
     for c in df.columns:
         sp = split_outcome(c)

@@ -25,7 +25,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from cgfem.config.keys import Bounds, bounds, did_you_mean, get, key_type, schema_field, set_value, unknown_key
-from cgfem.config.load import _describe, _dotted, _Loader, _show, _yaml_problem, load_config_dict
+from cgfem.config.load import (_describe, _dotted, _Loader, _show, _yaml_problem, load_config, load_config_dict,
+                               parse_overrides)
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError
 from cgfem.study.sampling import Dist, grid_points, sample_values
@@ -127,8 +128,6 @@ def load_study(path: str | Path, overrides=(), samples: int | None = None) -> St
         raise ConfigError(f"{path}: expected a mapping of study keys (name, base, design, vary, ...), "
                           f"got {_show(data)}")
     if overrides:
-        from cgfem.config import parse_overrides
-
         data = {**data, "set": {**(data.get("set") or {}), **dict(parse_overrides(overrides))}}
     if samples is not None:
         data = {**data, "samples": samples}
@@ -149,8 +148,6 @@ def load_study_dict(data: dict, root: Path | str = ".", path: Path | None = None
     problems += _check_set(spec)
     if problems:
         raise ConfigError(problems)
-    from cgfem.config import load_config
-
     base_raw = load_config(base_path)              # the base alone must be valid (its own messages)
     merged = base_raw.model_dump(mode="json")
     for key, value in spec.set_.items():
