@@ -1,5 +1,6 @@
 """Config schema and loader: shipped configs, paper defaults, overrides, round trip, one-line errors."""
 
+import json
 from pathlib import Path
 
 import pydantic
@@ -349,3 +350,90 @@ def test_top_level_list(tmp_path):
 def test_missing_file_is_input_error(tmp_path):
     with pytest.raises(InputError, match="no such config file"):
         load_config(tmp_path / "nope.yaml")
+
+
+# --------------------------------------------------------------------------- dotted keys (cgfem.config.keys)
+def test_dotted_get_on_a_config_and_on_a_mapping():
+    from cgfem.config import keys
+
+    cfg = load_config_dict({"name": "k", "protocol": {"growth": {"trigger": {"kind": "tresca"}}}})
+    data = cfg.model_dump()
+    plain = lambda v: list(v) if isinstance(v, tuple) else v      # noqa: E731
+    for key in keys.leaf_keys():
+        assert plain(keys.get(cfg, key)) == plain(keys.get(data, key)), key
+    assert keys.get(cfg, "protocol.growth.trigger.threshold_MPa") == 0.07
+    assert keys.get(cfg, "protocol.growth.trigger") is cfg.protocol.growth.trigger
+    assert keys.get(data, "material.pg.alpha9", "dflt") == "dflt" and keys.get(None, "a.b", None) is None
+    assert keys.get(data, "name.x", None) is None            # below a leaf: missing, not an error
+    with pytest.raises(KeyError, match="material.pg.alpha9"):
+        keys.get(cfg, "material.pg.alpha9")
+
+
+def test_dotted_set_creates_sections_and_merges_mappings():
+    from cgfem.config.keys import set_value
+
+    data = {"mesh": {"n_radial": 4}, "name": "x"}
+    set_value(data, "protocol.growth.days", 3)                # new sections
+    set_value(data, "mesh", {"n_thickness": 6})              # merged into the section
+    set_value(data, "name.inner", 1)                         # a leaf on the way becomes a section
+    set_value(data, "mesh.n_radial", [1, 2])
+    assert data == {"mesh": {"n_radial": [1, 2], "n_thickness": 6}, "name": {"inner": 1},
+                    "protocol": {"growth": {"days": 3}}}
+
+
+def test_schema_walk_sections_fields_and_leaf_keys():
+    from cgfem.config import keys
+    from cgfem.config.schema import Trigger
+
+    assert keys.section("") is Config and keys.section("protocol.growth.trigger") is Trigger
+    assert keys.section("protocol.growth.days") is None and keys.section("nope") is None
+    assert keys.schema_field("protocol.growth") is None and keys.schema_field("x.y") is None
+    assert keys.schema_field("mesh.kind") is Config.model_fields["mesh"].annotation.model_fields["kind"]
+    leaves = keys.leaf_keys()
+    assert len(leaves) == len(set(leaves)) and leaves[:2] == ["name", "description"]
+    assert all(keys.unknown_key(k) is None and keys.schema_field(k) is not None for k in leaves)
+    assert all(keys.key_type(k) != "other" for k in leaves)
+    assert keys.unknown_key("protocol.growth") is None
+    assert keys.unknown_key("protocol.grwth.days") == ("protocol.grwth.days: expected a config key "
+                                                       "(did you mean protocol.growth?)")
+    assert keys.unknown_key("zzz") == "zzz: expected a config key"
+
+
+@pytest.mark.parametrize("key,kind,bounds", [
+    ("material.pg.alpha1_MPa", "float", (0.0, float("inf"), True, False)),
+    ("material.col.remodeling_percent_per_day", "float", (0.0, 100.0, False, True)),
+    ("material.col.phi12_deg", "float", (0.0, 90.0, False, False)),
+    ("protocol.growth.trigger.threshold_MPa", "float", (0.0, float("inf"), False, False)),   # Annotated | None
+    ("protocol.growth.rates_percent_per_day.stimulated.pg", "float", (-100.0, float("inf"), True, False)),
+    ("protocol.permeation.velocity_um_per_s", "per_day", (0.0, float("inf"), False, False)),
+    ("protocol.precompression.height_mm", "per_day", (0.0, float("inf"), True, False)),
+    ("postgrowth.cc_strains", "list", (0.0, 0.8, True, True)),                               # each item
+    ("mesh.azimuth_samples", "int", (2.0, 64.0, False, False)),
+    ("protocol.growth.days", "int", (0.0, float("inf"), False, False)),
+    ("output.vtu", "bool", (-float("inf"), float("inf"), False, False)),
+    ("mesh.kind", "literal", (-float("inf"), float("inf"), False, False)),
+    ("name", "str", (-float("inf"), float("inf"), False, False)),
+])
+def test_key_type_and_bounds(key, kind, bounds):
+    """The type and bounds of a key agree with what validation accepts: a value at a closed end is
+    valid, at an open end it is not."""
+    from cgfem.config import keys
+
+    assert keys.key_type(key) == kind
+    b = keys.bounds(key)
+    assert tuple(b) == bounds
+    base = {"name": "k", "protocol": {"growth": {"days": 2, "trigger": {"kind": "tresca"}}},
+            "mesh": {"kind": "axisymmetric"}}
+    for end, is_open in ((b.lower, b.lower_open), (b.upper, b.upper_open)):
+        if kind not in ("float", "per_day", "int") or end in (float("inf"), -float("inf")):
+            continue
+        value = int(end) if kind == "int" else end
+        data = json.loads(json.dumps(base))
+        keys.set_value(data, key, value)
+        ok = True
+        try:
+            load_config_dict(data)
+        except ConfigError as exc:
+            ok = not any(m.startswith(key) for m in exc.messages)
+        assert ok == (not is_open), (key, value)
+        assert b.contains(value) == (not is_open)

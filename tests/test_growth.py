@@ -459,3 +459,30 @@ def test_kind_none_stimulates_nothing_and_grows_unstimulated(cfg, prm, F0c):
     sg, _ = grow(day0_growth(cfg, F0c, n), m, growth_params_from_config(cfg), prm)
     np.testing.assert_allclose(sg.Jg_pg, 1 + rates(cfg, "unstimulated")[0] / 100, rtol=1e-15)
     np.testing.assert_allclose(sg.Jg_col, 1 + rates(cfg, "unstimulated")[1] / 100, rtol=1e-15)
+
+
+# ======================================================================================= growth parameters
+def test_growth_params_are_the_config_converted_once():
+    """Every number growth reads comes from its config key (Table 1 shear defaults for a tresca
+    trigger, Table 2 densities and fractions); frozen; the day-0 masses are phi rho^T V0."""
+    import dataclasses
+
+    from cgfem.growth.params import Rates
+
+    cfg = small_config({"specimen": {"composition": {"gag": {"volume_fraction": 0.02},
+                                                     "water": {"volume_fraction": 0.88}}},
+                        "protocol": {"growth": {"trigger": {"kind": "tresca"}, "increment": "exp",
+                                                "dt_days": 0.5, "rate_law": "matrix_feedback",
+                                                "feedback_exponent": 0.5}},
+                        "material": {"col": {"remodeling_percent_per_day": 2.0}}})
+    gp = growth_params_from_config(cfg)
+    assert gp.stimulated == Rates(**SHEAR) and gp.unstimulated == Rates(2.68, 0.43)
+    assert (gp.dt_days, gp.increment, gp.rate_law, gp.feedback_exponent) == (0.5, "exp", "matrix_feedback", 0.5)
+    assert gp.remodeling_percent_per_day == 2.0
+    assert (gp.rho.water, gp.rho.col, gp.rho.gag, gp.rho.other) == (1.0, 1.439, 1.852, 1.351)
+    assert (gp.phi0.gag, gp.phi0.water) == (0.02, 0.88)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        gp.dt_days = 1.0
+    sg = SpecimenGrowth.day0(gp, np.array([1e-3, 2e-3]), np.eye(3))
+    np.testing.assert_array_equal(sg.m_gag, 0.02 * 1.852 * np.array([1e-3, 2e-3]))
+    np.testing.assert_array_equal(sg.m_other, 0.036 * 1.351 * np.array([1e-3, 2e-3]))
