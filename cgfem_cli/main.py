@@ -1,4 +1,5 @@
-"""The ``cgfem`` command line: run, postgrow, validate, material, schema.
+"""The ``cgfem`` command line: run, postgrow, validate, material, schema, design, paper, report; the
+commands plot, study, power and fit are defined in their own modules and registered here.
 
 Thin and lazy: commands import cgfem's numerical modules only when they run, so ``--help`` and
 ``validate`` compile nothing. cgfem's own errors become ``error: ...`` lines on stderr with their
@@ -16,6 +17,7 @@ from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_op
 from cgfem_cli.fit_cmd import fit
 from cgfem_cli.plot_cmd import plot
 from cgfem_cli.study_cmd import power, study
+
 
 @click.group(context_settings=CONTEXT)
 @click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=print_version,

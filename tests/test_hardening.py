@@ -571,7 +571,7 @@ def test_ruff_lint_passes():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-DOCTEST_MODULES = ["cgfem.config", "cgfem.io.atomic", "cgfem.resources"]
+DOCTEST_MODULES = ["cgfem.config", "cgfem.config.keys", "cgfem.io.atomic", "cgfem.resources"]
 
 
 def test_every_module_with_doctests_is_listed():
