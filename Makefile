@@ -6,7 +6,7 @@ CGFEM  := $(VENV)/bin/cgfem
 STAMP  := $(VENV)/.installed
 CONFIG ?= configs/paper_shear.yaml
 
-.PHONY: help install lint test verify run smoke paper paper-quick bench schema-table clean-numba clean
+.PHONY: help install lint test verify run smoke paper paper-quick bench docs schema-table clean-numba clean
 
 help:  ## list targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -44,8 +44,10 @@ bench: $(STAMP)  ## kernel and Newton benchmarks
 	$(PY) benchmarks/kernels.py
 	$(PY) benchmarks/newton.py
 
-schema-table: $(STAMP)  ## regenerate the README's schema table from cgfem/config/schema.py
-	$(PY) -m cgfem.config.schema_table README.md
+docs: $(STAMP)  ## regenerate the generated blocks of docs/reference-config.md and docs/reference-cli.md
+	$(PY) -m cgfem.docgen
+
+schema-table: docs  ## the same as `make docs` (the schema table is in docs/reference-config.md)
 
 clean-numba:  ## drop numba's on-disk cache
 	find cgfem -name '__pycache__' -type d -prune -exec rm -rf {} +

@@ -591,12 +591,14 @@ def test_doctests(name, monkeypatch):
 
 
 # =========================================================================== 6. docs
-def test_readme_schema_table_is_generated_from_the_schema():
-    from cgfem.config.schema_table import readme_block, schema_table
+def test_docs_schema_table_is_generated_from_the_schema():
+    from cgfem.config.schema_table import schema_table
+    from cgfem.docgen import BLOCKS, block_text
 
-    block = readme_block((ROOT / "README.md").read_text(encoding="utf-8"))
-    assert block is not None, "README.md lost its schema-table markers"
-    assert block == schema_table(), "README schema table is stale: run `make schema-table`"
+    (table,) = [b for b in BLOCKS if b.name == "schema-table"]
+    block = block_text((ROOT / table.path).read_text(encoding="utf-8"), table)
+    assert block is not None, f"{table.path} lost its schema-table markers"
+    assert block == schema_table(), f"{table.path}: schema table is stale: run `make docs`"
 
 
 def test_schema_markdown_command_prints_the_table():
@@ -624,7 +626,7 @@ def test_every_file_reference_resolves_inside_the_repository():
     """Every .md anywhere, and every path with a folder (docs/theory.md, cgfem/mesh.py), exists."""
     missing = []
     for path in _texts():
-        if path.name == "test_hardening.py":
+        if path.name in ("test_hardening.py", "test_docs.py"):   # their fixtures name files on purpose
             continue
         for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             if "../shared" in line:

@@ -1,18 +1,16 @@
-"""The README's "Schema reference" table, generated from the pydantic schema.
+"""The configuration key table (Markdown), generated from the pydantic schema.
 
-``cgfem schema --markdown`` prints it; ``make schema-table`` (``python -m cgfem.config.schema_table
-README.md``) rewrites the block between the two ``schema-table`` markers of README.md; a test fails
-when the README and the schema drift apart. The walk is generic (every field of every nested section,
+Pure: ``schema_table()`` returns the text and writes nothing. ``cgfem schema --markdown`` prints it;
+``make docs`` (``python -m cgfem.docgen``) writes it into docs/reference-config.md, and a test fails
+when that page and the schema drift apart. The walk is generic (every field of every nested section,
 in schema order), so new keys appear without changes here; the notes below only add what the field
 constraints cannot say (cross-key rules, defaults that depend on another key).
 """
 
 from __future__ import annotations
 
-import sys
 import types
 import typing
-from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel
@@ -20,10 +18,7 @@ from pydantic_core import PydanticUndefined
 
 from cgfem.config.schema import Config
 
-__all__ = ["BEGIN", "END", "rewrite_readme", "schema_rows", "schema_table"]
-
-BEGIN = "<!-- schema-table: begin (generated from cgfem/config/schema.py by `make schema-table`; do not edit) -->"
-END = "<!-- schema-table: end -->"
+__all__ = ["schema_rows", "schema_table"]
 
 #: defaults that depend on another key (the field default is None)
 DEFAULT_NOTES = {
@@ -142,30 +137,3 @@ def schema_table() -> str:
     lines += ["| " + " | ".join(row) + " |" for row in schema_rows()]
     return "\n".join(lines) + "\n"
 
-
-def readme_block(text: str) -> str | None:
-    """The text between the markers of a README (None if the markers are missing)."""
-    if BEGIN not in text or END not in text:
-        return None
-    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip("\n") + "\n"
-
-
-def rewrite_readme(path: str | Path = "README.md") -> bool:
-    """Replace the table between the markers of `path`; True if the file changed."""
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    if readme_block(text) is None:
-        raise SystemExit(f"{path}: no schema-table markers ({BEGIN!r} ... {END!r})")
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    new = f"{head}{BEGIN}\n{schema_table()}{END}{tail}"
-    if new != text:
-        from cgfem.io.atomic import atomic_write_text
-
-        atomic_write_text(path, new)
-    return new != text
-
-
-if __name__ == "__main__":  # pragma: no cover
-    target = sys.argv[1] if len(sys.argv) > 1 else "README.md"
-    print(f"{target}: {'schema table rewritten' if rewrite_readme(target) else 'schema table up to date'}")
