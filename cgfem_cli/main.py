@@ -142,13 +142,13 @@ def material(config, overrides, out, where):
 
 @cli.command()
 @handle_errors
-@click.option("--markdown", is_flag=True, help="Print the README's key table (markdown) instead.")
+@click.option("--markdown", is_flag=True, help="Print the key table (markdown) of docs/reference-config.md instead.")
 def schema(markdown, where):
     """Print the JSON schema of the config.
 
     Every key with its type, default, bounds and a description naming the unit and paper source.
-    With --markdown: one table row per dotted key (the README's "Schema reference";
-    `make schema-table` writes it into README.md).
+    With --markdown: one table row per dotted key (the "Schema reference" of docs/reference-config.md;
+    `make docs` writes it there).
     """
     import json
 

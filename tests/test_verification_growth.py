@@ -19,7 +19,7 @@ reference material of tests/reference (nothing from `cgfem` enters it). A radial
   The FE must agree with it to solver tolerance; it separates FE bugs (tight) from the
   discretisation error (measured against `exact`, see docs/verification_growth.md).
 
-Day loop (README, "What a run does"): permeation steady state of days 0..N; after days 0..N-1 the trigger
+Day loop (docs/guide-run.md, "What a run does"): permeation steady state of days 0..N; after days 0..N-1 the trigger
 (at the row centroid) selects the Table 1 rates of each row, J_g^alpha *= 1 + c^alpha dt
 (Eq. 18), H^p = I / J_g^p^(1/3), H^c = F0c / J_g^c^(1/3), phi_s_ref = sum_alpha phi_alpha J_g^alpha
 (Others constant). The drained re-equilibration needs no separate 1D step: the 1D material is

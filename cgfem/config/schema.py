@@ -1,6 +1,6 @@
 """Config schema: one frozen pydantic model per YAML section; units are part of every key name.
 
-Attribute paths equal the dotted keys of the README schema table (``cfg.material.pg.alpha1_MPa``,
+Attribute paths equal the dotted keys of the schema table of docs/reference-config.md (``cfg.material.pg.alpha1_MPa``,
 ``cfg.protocol.growth.trigger.kind`` ...). Defaults are the paper's values (Tables 1-3, Secs. 2.5-2.6;
 DOI 10.1115/1.3049856). Every model rejects unknown keys and accepts no silent type coercion
 (strict mode: an int is accepted for a float, nothing else). Checks that involve more than one

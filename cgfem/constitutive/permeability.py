@@ -2,7 +2,7 @@
 
 Void ratio (Eq. 5) from the FE-reference Jacobian: e = J/phi_s_ref - 1, where phi_s_ref is the
 solid volume per FE-reference volume of the element (day 0: phi_s0 = 1 - water fraction), so
-de/dJ = 1/phi_s_ref. k0, M, e0 = (1 - phi_s0)/phi_s0 are the day-0 constants (README "Outputs").
+de/dJ = 1/phi_s_ref. k0, M, e0 = (1 - phi_s0)/phi_s0 are the day-0 constants (docs/guide-run.md, "Outputs").
 
 law 0 "exponential" (Lai-Mow type; paper default, docs/theory.md §1):
     k = k0 exp(M (e - e0)/(1 + e0)),         d ln k/dJ = M / (phi_s_ref (1 + e0))

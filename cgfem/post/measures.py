@@ -74,7 +74,7 @@ def _law_code(law) -> int:
 
 
 def permeability_law(e, law, k0: float, M: float, e0: float) -> np.ndarray:
-    """k(e) of the run's law with reference constants (k0, M, e0) (README "Outputs"):
+    """k(e) of the run's law with reference constants (k0, M, e0) (docs/guide-run.md, "Outputs"):
     exponential k0 exp(M (e - e0)/(1 + e0)); holmes_mow k0 (e/e0)^2 exp(M/2 [((1+e)/(1+e0))^2 - 1])."""
     e = np.asarray(e, float)
     code = _law_code(law)

@@ -1,6 +1,6 @@
 """The whole protocol from one config: precompression, the growth days, postgrowth experiments.
 
-Days (README, "What a run does"): permeation is solved on days 0..N; growth increments are applied after
+Days (docs/guide-run.md, "What a run does"): permeation is solved on days 0..N; growth increments are applied after
 the permeation of days 0..N-1, followed by the drained re-equilibration of the grown, residually
 stressed specimen in the bioreactor (radius held at the chamber wall, drain fixed, platen at the
 precompression height). `checkpoints/day_NNN.npz` holds the state with NNN increments; a run can be

@@ -32,7 +32,7 @@ TEST = "two-sided two-sample Student t-test, pooled variance, equal n (noncentra
 TEST_PAIRED = "two-sided paired t-test of within-specimen D - S differences, n specimens (noncentral t)"
 
 # Measurement error SDs per measure (first matching pattern wins; user values come first). A number
-# is in the outcome's unit, "P%" is P percent of the group-a mean. Conservative choices, see README.
+# is in the outcome's unit, "P%" is P percent of the group-a mean. Conservative choices, see docs/guide-study.md.
 DEFAULT_MEASUREMENT_SD: list[tuple[str, float | str]] = [
     ("release.edge_lift_um", 10.0),        # optical edge-lift measurement, um
     ("release.height_mm", 0.01),           # current-sensing micrometer / optical height, mm
