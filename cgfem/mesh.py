@@ -25,6 +25,8 @@ class SpecimenMesh:
     t_vtk : (8, nel) hexahedra in VTK vertex order (bottom face counter-clockwise, then top)
     layer : (nel,) layer index, 0 at the drain ... n_thickness - 1 at the supply
     node_layer : (nnodes,) node plane index 0 .. n_thickness
+    node_column : (nnodes,) node column index 0 .. ncolumns - 1: the nodes of one column share
+        their in-plane coordinates, one node per plane (the mesh is extruded)
     radius_mm, height_mm, n_thickness
     """
 
@@ -32,6 +34,7 @@ class SpecimenMesh:
     t_vtk: np.ndarray
     layer: np.ndarray
     node_layer: np.ndarray
+    node_column: np.ndarray
     radius_mm: float
     height_mm: float
     n_thickness: int
@@ -44,6 +47,17 @@ class SpecimenMesh:
     @property
     def nel(self) -> int:
         return self.t_vtk.shape[1]
+
+    @property
+    def ncolumns(self) -> int:
+        return int(self.node_column.max()) + 1
+
+    def plane_nodes(self, plane: int) -> np.ndarray:
+        """(ncolumns,) node of each column on node plane `plane` (0 = drain ... n_thickness = supply)."""
+        on = np.flatnonzero(self.node_layer == plane)
+        out = np.empty(self.ncolumns, dtype=np.int64)
+        out[self.node_column[on]] = on
+        return out
 
     @property
     def t_skfem(self) -> np.ndarray:
@@ -193,8 +207,9 @@ def quarter_disk(radius_mm: float = 1.6, height_mm: float = 0.29, n_thickness: i
     t = np.vstack([np.hstack([Q + L * nn, Q + (L + 1) * nn]) for L in range(n_thickness)]).T
     layer = np.repeat(np.arange(n_thickness), Q.shape[0])
     node_layer = np.repeat(np.arange(n_thickness + 1), nn)
+    node_column = np.tile(np.arange(nn), n_thickness + 1)
     return SpecimenMesh(np.ascontiguousarray(p), np.ascontiguousarray(t), layer, node_layer,
-                        float(radius_mm), float(height_mm), int(n_thickness))
+                        node_column, float(radius_mm), float(height_mm), int(n_thickness))
 
 
 def scaled_jacobian(mesh: SpecimenMesh) -> np.ndarray:
@@ -233,5 +248,6 @@ def meridian(radius_mm: float = 1.6, height_mm: float = 0.29, n_thickness: int =
     t = np.hstack(quads)
     layer = np.repeat(np.arange(n_thickness), n_radial)
     node_layer = np.repeat(np.arange(n_thickness + 1), nn)
+    node_column = np.tile(np.arange(nn), n_thickness + 1)
     return SpecimenMesh(np.ascontiguousarray(p), np.ascontiguousarray(t), layer, node_layer,
-                        float(radius_mm), float(height_mm), int(n_thickness), "quad")
+                        node_column, float(radius_mm), float(height_mm), int(n_thickness), "quad")

@@ -4,16 +4,12 @@ Pure Python (no numpy), so ``cgfem validate`` stays instant. Used by ``cgfem val
 the estimate) and by ``cgfem run`` / ``postgrow`` / ``design`` before the output folder is created
 (refuses a run that does not fit, exit 2).
 
-The counts are exact formulas of the two discretisations (``cgfem.mesh.quarter_disk``: O-grid
-section of n^2 + 2 n m quads extruded into n_thickness layers, 4 dof slots per node, 32 x 32 element
-blocks, the 6-index tangent (nel, 8, 3, 3, 3, 3) materialised; ``cgfem.mesh.meridian``:
-(n_radial + 1)(n_thickness + 1) nodes, 3 active slots of 4, 12 x 12 element blocks, 4 quadrature
-points). Memory = interpreter and libraries + per-element arrays (kinematics, tangents, element
-blocks, the scatter tables of every boundary-condition set and the transient arrays of building
-one) + sparse matrices + the sparse LU factors. The fill of the factors follows power laws in the
-number of free dofs fitted to PARDISO and SuperLU factorizations of the real patterns (quarter disk
-210 ... 19 500 elements, meridian 60 ... 48 000 elements); the whole estimate was compared with the
-peak RSS of measured runs (CHANGELOG.md, "Resource estimate").
+The counts, the per-element layout and the measured constants of each discretisation (memory of
+the loaded libraries, the fill of the sparse LU factors) are the discretisation's own
+(`cgfem.fem.sizes`, also without numpy). Memory = interpreter and libraries + per-element arrays
+(kinematics, tangents, element blocks, the scatter tables of every boundary-condition set and the
+transient arrays of building one) + sparse matrices + the sparse LU factors; the whole estimate was
+compared with the peak RSS of measured runs (CHANGELOG.md, "Resource estimate").
 
 Available memory: ``CGFEM_MEMORY_AVAILABLE`` (e.g. ``2GiB``, ``500MiB``, or bytes) if set, else
 ``MemAvailable`` of /proc/meminfo, else unknown (no check).
@@ -33,6 +29,7 @@ import re
 from dataclasses import dataclass
 
 from cgfem.errors import ConfigError
+from cgfem.fem.sizes import counts, size_model
 
 __all__ = ["ENV_AVAILABLE", "Estimate", "available_memory", "check_resources", "estimate",
            "estimate_counts", "parse_size"]
@@ -41,19 +38,9 @@ ENV_AVAILABLE = "CGFEM_MEMORY_AVAILABLE"
 GIB = 2.0 ** 30
 
 # --------------------------------------------------------------------------- calibration
-#: interpreter + numpy/scipy/numba/llvmlite/MKL/pandas/skfem/meshio loaded, JIT code (bytes);
-#: the axisymmetric path loads both kernel families and a second (azimuthal average) assembler
-BASE_BYTES = {"quarter_disk": 305e6, "axisymmetric": 375e6}
 #: boundary-condition sets whose scatter tables live at once (precompression/growth, permeation,
 #: pressure control, CC transfer, free swelling)
 N_DOFMAPS = 5
-#: factor fill nnz(L + U) = a * nfree^b, fitted on factorizations of the real patterns
-FILL = {
-    ("quarter_disk", "pardiso"): (20.1, 1.40),     # 1000 ... 32990 free dofs: within 13 %
-    ("quarter_disk", "superlu"): (27.0, 1.41),     # over by up to 70 % on the smallest mesh
-    ("axisymmetric", "pardiso"): (31.2, 1.171),    # 9000 ... 144000 free dofs: within 2 %
-    ("axisymmetric", "superlu"): (6.5, 1.33),      # within 4 %
-}
 #: bytes per factor nonzero (values + indices + the solvers' work space)
 FACTOR_BYTES_PER_NNZ = {"pardiso": 13.0, "superlu": 13.0}
 #: bytes per matrix nonzero over all sets: int32 indices of every set, two live value arrays,
@@ -63,16 +50,11 @@ MATRIX_BYTES_PER_NNZ = 4.0 * N_DOFMAPS + 2 * 8.0 + 12.0
 #: boundary-condition sets and the released specimen's fields: the paper run's peak grows by 30 %
 POSTGROWTH_FACTOR = 1.3
 
-_DISCRETISATIONS = {
-    # nqp, nodes per element, dofs per element block, active dof slots per node
-    "quarter_disk": (8, 8, 32, 4),
-    "axisymmetric": (4, 4, 12, 3),
-}
-
 
 def _element_bytes(kind: str) -> float:
     """Bytes per element of the arrays a run keeps or builds per element (float64, int64)."""
-    nqp, nen, nde, _ = _DISCRETISATIONS[kind]
+    lay = size_model(kind).layout
+    nqp, nen, nde = lay.nqp, lay.nodes_per_element, lay.dofs_per_element
     kinematics = 3 * nqp * 9 * 8             # F, P, and F of the growth state per quadrature point
     tangent = nqp * 81 * 8                   # the 6-index tangent A (nel, nqp, 3, 3, 3, 3)
     blocks = nde * nde * 8 + nde * 8         # element tangents Ke and residuals Re
@@ -83,35 +65,10 @@ def _element_bytes(kind: str) -> float:
     return kinematics + tangent + blocks + bases + growth + scatter + build
 
 
-def _split_radial(n_radial: int) -> tuple[int, int]:
-    m = max(1, int(round(n_radial * 5 / 26)))    # as cgfem.mesh.split_radial
-    return n_radial - m, m
-
-
 def estimate_counts(kind: str, n_radial: int, n_thickness: int) -> dict:
-    """Exact element and node counts, and the dofs and nonzeros of the permeation system."""
-    L = n_thickness
-    if kind == "axisymmetric":
-        nr = n_radial
-        nodes, elements = (nr + 1) * (L + 1), nr * L
-        pairs = (3 * nr + 1) * (3 * L + 1)              # node pairs sharing an element, incl. self
-        slots = 3
-        constrained = 2 * (L + 1) + 3 * (nr + 1)        # u_r axis and rim; drain, supply u_z; drain p
-    else:
-        n, m = _split_radial(n_radial)
-        quads = n * n + 2 * n * m
-        section = (n + 1) ** 2 + m * (2 * n + 1)
-        edges = section + quads - 1                     # Euler: V - E + F = 1
-        nodes, elements = section * (L + 1), quads * L
-        pairs = (section + 2 * edges + 4 * quads) * (3 * L + 1)
-        slots = 4
-        constrained = 3 * section + (2 * (n + m + 1) + (2 * n + 1)) * (L + 1)
-    ndof = slots * nodes
-    nfree = max(ndof - constrained, 1)
-    # constrained dofs sit on the boundary, where nodes have fewer neighbours: (nfree/ndof)^1.5
-    # matches the nonzeros of the real patterns within 5 %
-    nnz = int(slots * slots * pairs * (nfree / ndof) ** 1.5) if pairs < 10**300 else pairs
-    return {"elements": elements, "nodes": nodes, "dofs": 4 * nodes, "free_dofs": nfree, "nonzeros": nnz}
+    """Exact element and node counts, and the dofs and nonzeros of the permeation system
+    (`cgfem.fem.sizes.counts`)."""
+    return counts(kind, n_radial, n_thickness)
 
 
 @dataclass(frozen=True)
@@ -185,7 +142,8 @@ def estimate(cfg) -> Estimate:
     """The resource estimate of a validated config."""
     kind, solver = cfg.mesh.kind, _solver_name(cfg.solver.linear)
     c = estimate_counts(kind, cfg.mesh.n_radial, cfg.mesh.n_thickness)
-    a, b = FILL[(kind, solver)]
+    sm = size_model(kind)
+    a, b = sm.fill[solver]
     try:
         factor_nnz = a * float(c["free_dofs"]) ** b
         scale = POSTGROWTH_FACTOR if cfg.postgrowth.days else 1.0
@@ -194,7 +152,7 @@ def estimate(cfg) -> Estimate:
     except OverflowError:            # a mesh beyond any machine: float range exceeded
         factor_nnz, sizes = float("inf"), (float("inf"),) * 3
     return Estimate(kind, solver, c["elements"], c["nodes"], c["dofs"], c["free_dofs"], c["nonzeros"],
-                    factor_nnz, BASE_BYTES[kind], *sizes)
+                    factor_nnz, sm.base_bytes, *sizes)
 
 
 _UNITS = {"": 1, "b": 1, "k": 2**10, "kb": 10**3, "kib": 2**10, "m": 2**20, "mb": 10**6, "mib": 2**20,

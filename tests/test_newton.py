@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from cgfem.solver.linear import SuperLUSolver
 from cgfem.solver.newton import (NewtonOptions, NewtonResult, Scales, SteppingOptions, continuation,
                                  newton)
 
@@ -23,11 +22,10 @@ class Evaluation:
     worst_element: int = -1
 
 
-@dataclass
+@dataclass(eq=False)              # hashed by identity: the solver layer keys its solver by it
 class DofMap:
     n: int
     n_pressure: int = 0
-    solver: object = field(default_factory=SuperLUSolver)
     stats: dict = field(default_factory=lambda: {"factorizations": 0, "solves": 0})
 
     @property
@@ -44,6 +42,7 @@ class DofMap:
 @dataclass
 class Model:
     ndof: int
+    linear_solver: str = "superlu"
 
     def local_to_global(self, dx):
         return dx

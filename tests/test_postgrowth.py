@@ -124,7 +124,7 @@ def test_edge_lift_sign_and_spherical_cap():
     axis = pg.axis_drain_node(m)
     assert pm.edge_lift(z, rim_drain, axis) == pytest.approx(0.5 * kappa * 1.6 ** 2, rel=1e-12)
     assert pm.edge_lift(m.p[2] - 0.5 * kappa * r ** 2, rim_drain, axis) < 0
-    assert pm.mean_height(z, m.node_layer, m.n_thickness) == pytest.approx(0.29, rel=1e-12)
+    assert pm.mean_height(z, m.plane_nodes(0), m.plane_nodes(m.n_thickness)) == pytest.approx(0.29, rel=1e-12)
 
 
 # ===================================================================== constraint sets

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from cgfem.fem import axi_kernels as ak
-from cgfem.fem.model import NDOF_NODE, Bases, DiscreteModel
+from cgfem.fem.model import NDOF_NODE, Bases, NodalModel
 from cgfem.mesh import SpecimenMesh
 
 #: active slots of the state vector per node in the element dof order (u_r, u_z, p)
@@ -73,16 +73,24 @@ def _edge_quadrature(r: np.ndarray, edges: np.ndarray):
         np.ascontiguousarray(dA)
 
 
-class AxisymmetricModel(DiscreteModel):
-    """The whole disk as its meridian plane; same named operations as the 3D quarter disk."""
+class AxisymmetricModel(NodalModel):
+    """The whole disk as its meridian plane; same named operations as the 3D quarter disk.
+
+    `fiber_frame`, `azimuth_samples`: the config's mesh.fiber_frame and mesh.azimuth_samples (the
+    material of the free release, `unconfined_params`)."""
 
     kind = "axisymmetric"
     specimen_scale = 1.0
 
-    def __init__(self, mesh: SpecimenMesh, linear_solver: str = "auto"):
+    def __init__(self, mesh: SpecimenMesh, linear_solver: str = "auto", *,
+                 fiber_frame: str = "radial", azimuth_samples: int = 12):
         if mesh.cell_type != "quad":
             raise ValueError("the axisymmetric model needs a meridian mesh of quads (cgfem.mesh.meridian)")
+        if fiber_frame not in ("radial", "azimuthal_average"):
+            raise ValueError(f"fiber_frame must be radial or azimuthal_average, not {fiber_frame!r}")
         self.mesh = mesh
+        self._check_node_planes()
+        self.fiber_frame, self.azimuth_samples = fiber_frame, int(azimuth_samples)
         self.linear_solver = linear_solver
         self.tE = mesh.t_skfem.T.copy()                       # (nel, 4)
         self.bases, self.Rq, self.Rc = _skfem_axi_bases(mesh)
@@ -118,13 +126,6 @@ class AxisymmetricModel(DiscreteModel):
         """Mean supply-face area per node (the scale of nodal forces in convergence tests)."""
         return self.face_area("supply") / self.mesh.nodes("supply").size
 
-    def face_load(self, traction_z: float) -> np.ndarray:
-        """Consistent nodal forces of a uniform axial traction (MPa) on the supply face, per
-        reference area (a dead load)."""
-        f = np.zeros(self.ndof)
-        np.add.at(f, NDOF_NODE * self.fquads + 2, np.einsum("fq,qa->fa", self.fdA, self.fN) * traction_z)
-        return f
-
     def local_to_global(self, dx_local: np.ndarray) -> np.ndarray:
         """No node rotations: the dofs are the state's (u_r, u_theta, u_z, p) components."""
         return dx_local
@@ -157,12 +158,14 @@ class AxisymmetricModel(DiscreteModel):
         ak.axi_supply_face(self.fdNR, self.fN, self.fR, self.fdA, uf, velocity_scaled,
                            current_area, self._Kf, self._Rf)
 
-    def column_weights(self) -> np.ndarray:
-        """Area weight of each node column: the lumped supply-face nodal areas 2 pi R dR."""
-        nn = self.nnodes // (self.mesh.n_thickness + 1)
-        w = np.zeros(self.nnodes)
-        np.add.at(w, self.fquads, np.einsum("fq,qa->fa", self.fdA, self.fN))
-        return w[-nn:]
+    def unconfined_params(self, params):
+        """In every radially confined step (u_r = 0: precompression, permeation, growth,
+        re-equilibration, transfer, CC) each in-plane direction is stretched alike, so the fibre
+        frame's azimuth does not matter and the nine families (E1 = e_r) give the exact answer
+        at a ninth of the cost; only the free release sees the azimuthal average."""
+        if self.fiber_frame == "azimuthal_average":
+            return azimuthal_average_params(params, self.azimuth_samples)
+        return params
 
 
 def azimuthal_average_params(params, n_samples: int):

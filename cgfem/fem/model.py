@@ -1,13 +1,19 @@
-"""The discretised specimen: bases, dof numbering, node rotations, constraint sets and assembly.
+"""The discretisation interface (`DiscreteModel`) and the 3D quarter disk (`SpecimenModel`).
+
+`DiscreteModel` declares every operation that code outside `cgfem.fem` (protocol, post-processing,
+I/O, the solver) asks of a discretised specimen; `docs/DEV_CONTRACT.md` is its contract.
+`NodalModel` is the shared implementation of the two discretisations in the package (nodal
+elements on an extruded mesh, 4 state slots per node); `cgfem.fem.build_model` picks one.
 
 Everything is total Lagrangian on the day-0 mesh, so shape gradients, weights, the element dof
-table and, per constraint set, the sparse pattern and the solver's symbolic analysis are computed
-once. Dofs are node-major, 4 per node: (u_x, u_y, u_z, p), with (u_x, u_y) replaced by (u_r, u_t)
-at nodes on the outer cylinder (node rotations), so the frictionless chamber wall is u_r = 0.
+table and, per constraint set, the sparse pattern are computed once. Dofs of the quarter disk are
+node-major, 4 per node: (u_x, u_y, u_z, p), with (u_x, u_y) replaced by (u_r, u_t) at nodes on the
+outer cylinder (node rotations), so the frictionless chamber wall is u_r = 0.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -89,18 +95,21 @@ def node_rotations(mesh: SpecimenMesh) -> tuple[np.ndarray, np.ndarray]:
     return Q, rotated
 
 
-@dataclass
+@dataclass(eq=False)
 class DofMap:
-    """Free dofs of one constraint set and the fixed CSR pattern of the free-free block."""
+    """Free dofs of one constraint set and the fixed CSR pattern of the free-free block.
+
+    Compared and hashed by identity: the solver layer keys its per-constraint-set objects (the
+    linear solver and its factorization, `cgfem.solver.linear.solver_for`) by the DofMap."""
 
     name: str
     constrained: np.ndarray  # (ndof,) bool
     free: np.ndarray         # (nfree,) indices
     indptr: np.ndarray
     indices: np.ndarray
-    pos_e: np.ndarray        # (nel,32,32) position in data or -1
-    pos_f: np.ndarray        # (nf,16,16)
-    solver: object = None
+    pos_e: np.ndarray        # (nel, nde, nde) position in data or -1
+    pos_f: np.ndarray        # (nf, ndf, ndf)
+    #: counters the Newton iteration keeps per constraint set (run.json "dofmaps")
     stats: dict = field(default_factory=lambda: {"factorizations": 0, "solves": 0})
 
     @property
@@ -115,6 +124,22 @@ class DofMap:
     def is_pressure(self) -> np.ndarray:
         """(nfree,) bool: which free dofs are pore pressures (the rest are displacements)."""
         return (self.free % NDOF_NODE) == 3
+
+    def released_by(self, other: "DofMap") -> np.ndarray:
+        """(ndof,) bool: the dofs constrained here that `other` leaves free."""
+        return self.constrained & ~other.constrained
+
+
+@dataclass(frozen=True)
+class ColumnLayout:
+    """What the confined-column reduction (cgfem/protocol/predictor.py) needs of a discretisation:
+    its node planes and element layers through the thickness."""
+
+    node_layer: np.ndarray   # (nnodes,) node plane 0 (drain) .. n_thickness (supply)
+    layer: np.ndarray        # (nel,) element layer 0 (drain side) .. n_thickness - 1
+    Z: np.ndarray            # (nnodes,) reference axial coordinate, mm
+    n_thickness: int
+    height_mm: float         # reference height of the specimen
 
 
 #: Named boundary-condition sets of the protocol (paper Fig. 4 and Sec. 2.6). Every model builds
@@ -132,23 +157,203 @@ BC_SETS = {
 }
 
 
-class DiscreteModel:
-    """What the protocol, post-processing and I/O code may ask of a discretised specimen.
+class DiscreteModel(ABC):
+    """What code outside `cgfem.fem` may ask of a discretised specimen (docs/DEV_CONTRACT.md).
 
-    Subclasses (`SpecimenModel`, the 3D quarter disk; `cgfem.fem.axisymmetric.AxisymmetricModel`,
-    the meridian plane) set the mesh, the quadrature `bases`, the element and supply-face dof
-    tables `edofs` / `fdofs` and implement the kinematics and element kernels. The state vector has
-    NDOF_NODE = 4 slots per node, (u_1, u_2, u_3, p) with u_3 axial: global (x, y, z) components in
-    3D, (r, theta, z) in the axisymmetric model (whose u_theta is always constrained, so it never
-    reaches the linear system). Protocol code uses only the named operations below.
+    A new discretisation subclasses this (or `NodalModel`, which implements the state layout,
+    the constraint sets, faces and centroid interpolation for nodal elements on an extruded mesh)
+    and implements every abstract method; `cgfem.fem.build_model` is where it is chosen. Units:
+    mm, s, MPa (forces N, flows mm^3/s). The state vector x has `ndof` entries; its displacement
+    components are (u_1, u_2, u_3) with u_3 axial, and its pore pressures are read and written
+    through `split` / `pressure` / `set_pressure` only.
+    """
+
+    # data every discretisation sets (tests/test_architecture.py checks them on both models)
+    kind: str                  # the config's mesh.kind
+    specimen_scale: float      # full-specimen masses, wet weights, forces = scale x model values
+    linear_solver: str         # solver.linear of the config, for the solver layer
+    mesh: SpecimenMesh         # geometry: p (3, nnodes) mm, nodes(name), layer, node_layer, ...
+    nnodes: int
+    nel: int
+    ndof: int
+    fused_kernel: bool         # element_matrices evaluates the solid stress itself (fused=True)
+    edofs: np.ndarray          # (nel, nde) state index of each element dof
+    fdofs: np.ndarray          # (nf, ndf) state index of each supply-face dof
+
+    # ------------------------------------------------------------------ state
+    @abstractmethod
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Views of x: displacement (nnodes, 3) mm (u_3 axial) and pore pressure (nnodes,) MPa."""
+
+    @abstractmethod
+    def pressure(self, x: np.ndarray) -> np.ndarray:
+        """(nnodes,) view of the pore pressure in x, MPa."""
+
+    @abstractmethod
+    def set_pressure(self, x: np.ndarray, value: float, nodes=None) -> None:
+        """In place: pore pressure (MPa) of `nodes` (all when None) set to `value`."""
+
+    @abstractmethod
+    def local_to_global(self, dx_local: np.ndarray) -> np.ndarray:
+        """A full increment (ndof,) in the dof components of the linear systems turned into the
+        components of the state vector (node rotations); may return its argument."""
+
+    # ------------------------------------------------------------------ constraint sets
+    @abstractmethod
+    def bc_spec(self, name: str) -> dict:
+        """The constraint keywords of a named boundary-condition set (BC_SETS); KeyError if unknown."""
+
+    @abstractmethod
+    def bc(self, name: str) -> DofMap:
+        """The DofMap of a named boundary-condition set (built once, then cached)."""
+
+    @abstractmethod
+    def dofmap(self, name: str, **constraints) -> DofMap:
+        """The DofMap of an ad-hoc constraint set (keywords of `constraint_mask`), cached by name."""
+
+    @abstractmethod
+    def constraint_mask(self, *, p_fixed: str, supply_uz: bool = True, rim_radial: bool = True,
+                        drain_uz: bool = True, pin_axial_node: int | None = None) -> np.ndarray:
+        """(ndof,) bool: the constrained dofs of a constraint set."""
+
+    @property
+    @abstractmethod
+    def dofmaps(self) -> dict:
+        """The DofMaps built so far, by name (for statistics)."""
+
+    @abstractmethod
+    def released_dofs(self, dm_from: DofMap, dm_to: DofMap) -> np.ndarray:
+        """(ndof,) bool: the dofs `dm_from` constrains and `dm_to` frees (their reactions become
+        dead loads when the constraints are removed)."""
+
+    # ------------------------------------------------------------------ faces and reactions
+    @abstractmethod
+    def axial_force(self, R_full: np.ndarray, face: str) -> float:
+        """Sum of the axial nodal residuals (reaction force, N) over a named face of the model."""
+
+    @abstractmethod
+    def fluid_flow(self, R_full: np.ndarray, face: str) -> float:
+        """Sum of the pressure-equation residuals (nodal fluid flow, mm^3/s) over a named face."""
+
+    @abstractmethod
+    def face_area(self, face: str = "supply") -> float:
+        """Reference area of the supply face of the model, mm^2."""
+
+    @abstractmethod
+    def face_load(self, traction_z: float) -> np.ndarray:
+        """(ndof,) consistent nodal forces (N) of a uniform axial dead traction (MPa) on the supply face."""
+
+    @abstractmethod
+    def axis_drain_node(self) -> int:
+        """The drain-face node on the disk axis (carries the rigid-body u_3 constraint of a free disk)."""
+
+    @abstractmethod
+    def nodal_area(self) -> float:
+        """Mean supply-face area per node, mm^2 (the scale of nodal forces in convergence tests)."""
+
+    # ------------------------------------------------------------------ node planes and columns
+    @property
+    @abstractmethod
+    def node_layer(self) -> np.ndarray:
+        """(nnodes,) node plane of each node: 0 = drain face ... mesh.n_thickness = supply face."""
+
+    @property
+    @abstractmethod
+    def node_column(self) -> np.ndarray:
+        """(nnodes,) node column of each node: one node per plane, fixed in-plane reference position."""
+
+    @abstractmethod
+    def plane_nodes(self, plane: int) -> np.ndarray:
+        """(ncolumns,) node of each column on a node plane (0 = drain ... n_thickness = supply)."""
+
+    @abstractmethod
+    def column_weights(self) -> np.ndarray:
+        """(ncolumns,) area weight (mm^2) of each node column: the lumped supply-face nodal areas."""
+
+    @abstractmethod
+    def column_layout(self) -> ColumnLayout | None:
+        """The node planes and layers of the confined-column reduction, or None without one."""
+
+    # ------------------------------------------------------------------ fields
+    @abstractmethod
+    def deformation(self, x: np.ndarray, centroid: bool = False) -> np.ndarray:
+        """F (nel, nqp, 3, 3) at the quadrature points, or (nel, 1, 3, 3) at the element centroids,
+        in the frame of the displacement components."""
+
+    @abstractmethod
+    def element_volumes(self, x: np.ndarray | None = None) -> np.ndarray:
+        """(nel,) element volumes, mm^3: reference (x None) or current (sum_q det F dV)."""
+
+    @abstractmethod
+    def centroid_values(self, nodal: np.ndarray) -> np.ndarray:
+        """(nel,) a nodal field (nnodes,) interpolated to the element centroids."""
+
+    @abstractmethod
+    def centroid_gradient(self, nodal: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
+        """(nel, 3) gradient of a nodal field at the centroids: the reference gradient Grad_X,
+        or with F (nel, 3, 3) the current gradient F^-T Grad_X (per mm)."""
+
+    @abstractmethod
+    def centroid_positions(self, x: np.ndarray) -> np.ndarray:
+        """(nel, 3) current centroid positions (mm) of the elements in state x."""
+
+    @abstractmethod
+    def unconfined_params(self, params):
+        """The material constants of states without radial confinement (the free release): `params`
+        itself, or the discretisation's substitute (the axisymmetric azimuthal average)."""
+
+    @abstractmethod
+    def vtu_cells(self) -> tuple[str, np.ndarray]:
+        """(meshio cell type, (ncells, nvertices) connectivity in VTK order) of the mesh."""
+
+    # ------------------------------------------------------------------ kernel hooks (Assembler)
+    @abstractmethod
+    def compute_F(self, u: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """F at the quadrature points into F (nel, nqp, 3, 3); returns J = det F (nel, nqp)."""
+
+    @abstractmethod
+    def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, *,
+                         fused=False, gs=None, params=None, status=None) -> None:
+        """Element residuals (nel, nde) and tangents (nel, nde, nde) of the u-p mixture into the
+        model's block buffers `_Re`, `_Ke`."""
+
+    @abstractmethod
+    def face_matrices(self, u, velocity_scaled: float, current_area: bool) -> None:
+        """Prescribed inflow on the supply face into the buffers `_Rf` (nf, ndf), `_Kf` (nf, ndf, ndf)."""
+
+
+class NodalModel(DiscreteModel):
+    """Nodal elements on an extruded mesh, NDOF_NODE = 4 state slots per node (u_1, u_2, u_3, p).
+
+    Shared by `SpecimenModel` (the 3D quarter disk) and `cgfem.fem.axisymmetric.AxisymmetricModel`
+    (the meridian plane, u_theta always constrained, so it never reaches the linear system).
+    Subclasses set the mesh, the quadrature `bases` and connectivity `tE`, the element and
+    supply-face dof tables `edofs` / `fdofs`, the supply-face tables `fquads`, `fN`, `fdA`, and
+    implement the kinematics, the element kernels and `_geometric_constraints`.
     """
 
     kind = "abstract"
-    specimen_scale = 1.0      # full-specimen masses, wet weights and forces = scale x model values
+    specimen_scale = 1.0
+
+    def _check_node_planes(self) -> None:
+        """The mesh is extruded: every node is on one (node plane, column), every column has one
+        node per plane, and the nodes of a column share their in-plane reference coordinates."""
+        m = self.mesh
+        nl, nc = np.asarray(m.node_layer), np.asarray(m.node_column)
+        nplanes, ncol = m.n_thickness + 1, m.ncolumns
+        ok = (nl.shape == nc.shape == (m.nnodes,) and nl.min() == 0 and nl.max() == m.n_thickness
+              and nc.min() == 0 and nplanes * ncol == m.nnodes
+              and np.unique(nl * ncol + nc).size == m.nnodes)
+        if ok:
+            base = m.plane_nodes(0)
+            ok = bool(np.allclose(m.p[:2], m.p[:2, base[nc]]))
+        if not ok:
+            raise ValueError("the discretisation needs an extruded mesh: one node per node plane "
+                             "and column, the nodes of a column at the same in-plane position "
+                             "(mesh.node_layer, mesh.node_column)")
 
     # ---------------------------------------------------------------- named boundary conditions
     def bc_spec(self, name: str) -> dict:
-        """The constraint keywords of a named boundary-condition set (BC_SETS)."""
         if name not in BC_SETS:
             raise KeyError(f"unknown boundary-condition set {name!r}; known: {sorted(BC_SETS)}")
         spec = dict(BC_SETS[name])
@@ -156,17 +361,17 @@ class DiscreteModel:
             spec["pin_axial_node"] = self.axis_drain_node()
         return spec
 
-    def bc(self, name: str) -> "DofMap":
-        """The DofMap (free dofs, fixed sparse pattern, solver) of a named boundary-condition set."""
+    def bc(self, name: str) -> DofMap:
         return self.dofmap(name, **self.bc_spec(name))
 
     @property
     def dofmaps(self) -> dict:
-        """The DofMaps built so far, by name (for statistics)."""
         return self._dofmaps
 
+    def released_dofs(self, dm_from: DofMap, dm_to: DofMap) -> np.ndarray:
+        return dm_from.released_by(dm_to)
+
     def axis_drain_node(self) -> int:
-        """The drain-face node on the disk axis: carries the rigid-body u_z constraint."""
         return self.mesh.axis_drain_node()
 
     # ---------------------------------------------------------------- dofs and state
@@ -174,16 +379,13 @@ class DiscreteModel:
         return NDOF_NODE * np.asarray(nodes) + comp
 
     def split(self, x: np.ndarray):
-        """Views (nnodes,3) displacement and (nnodes,) pressure of a state vector x."""
         X = x.reshape(self.nnodes, NDOF_NODE)
         return X[:, :3], X[:, 3]
 
     def pressure(self, x: np.ndarray) -> np.ndarray:
-        """(nnodes,) view of the pore pressure in x."""
         return x.reshape(self.nnodes, NDOF_NODE)[:, 3]
 
     def set_pressure(self, x: np.ndarray, value: float, nodes=None) -> None:
-        """In place: pore pressure of `nodes` (all when None) set to `value`."""
         p = self.pressure(x)
         if nodes is None:
             p[:] = value
@@ -191,26 +393,44 @@ class DiscreteModel:
             p[np.asarray(nodes)] = value
 
     def axial_force(self, R_full: np.ndarray, face: str) -> float:
-        """Sum of the axial nodal residuals (reaction forces, N) over a named face."""
         return float(R_full[self.dof(self.mesh.nodes(face), 2)].sum())
 
     def fluid_flow(self, R_full: np.ndarray, face: str) -> float:
-        """Sum of the pressure-equation residuals (nodal fluid flow, mm^3/s) over a named face."""
         return float(R_full[self.dof(self.mesh.nodes(face), 3)].sum())
 
     def face_area(self, face: str = "supply") -> float:
-        """Reference area of the supply face of the model, mm^2."""
         if face != "supply":
             raise KeyError("face areas are kept for the supply face only")
         return float(self.fdA.sum())
 
+    def face_load(self, traction_z: float) -> np.ndarray:
+        f = np.zeros(self.ndof)
+        nodal = np.einsum("fq,qa->fa", self.fdA, self.fN) * traction_z
+        np.add.at(f, NDOF_NODE * self.fquads + 2, nodal)
+        return f
+
+    # ---------------------------------------------------------------- node planes and columns
+    @property
+    def node_layer(self) -> np.ndarray:
+        return self.mesh.node_layer
+
+    @property
+    def node_column(self) -> np.ndarray:
+        return self.mesh.node_column
+
+    def plane_nodes(self, plane: int) -> np.ndarray:
+        return self.mesh.plane_nodes(plane)
+
     def column_weights(self) -> np.ndarray:
-        """Area weight of each node column (lumped supply-face nodal areas), for face means."""
-        nn = self.nnodes // (self.mesh.n_thickness + 1)
         w = np.zeros(self.nnodes)
         np.add.at(w, self.fquads, np.einsum("fq,qa->fa", self.fdA, self.fN))
-        return w[-nn:]
+        return w[self.plane_nodes(self.mesh.n_thickness)]
 
+    def column_layout(self) -> ColumnLayout:
+        m = self.mesh
+        return ColumnLayout(m.node_layer, m.layer, m.p[2], m.n_thickness, m.height_mm)
+
+    # ---------------------------------------------------------------- constraint sets
     def constraint_mask(self, *, p_fixed: str, supply_uz: bool = True, rim_radial: bool = True,
                         drain_uz: bool = True, pin_axial_node: int | None = None) -> np.ndarray:
         """Constrained dofs: the model's geometric constraints (symmetry, axis, chamber wall when
@@ -237,12 +457,14 @@ class DiscreteModel:
             raise ValueError(f"p_fixed must be all, drain, supply or none, not {p_fixed!r}")
         return mask
 
-    def dofmap(self, name: str, **constraints) -> "DofMap":
-        """The DofMap of a constraint set, built (pattern + solver analysis) on first use."""
+    @abstractmethod
+    def _geometric_constraints(self, mask: np.ndarray, rim_radial: bool) -> None:
+        """In place: the dofs held by the model's geometry (symmetry planes, axis; the chamber
+        wall when `rim_radial`)."""
+
+    def dofmap(self, name: str, **constraints) -> DofMap:
         if name in self._dofmaps:
             return self._dofmaps[name]
-        from cgfem.solver.linear import make_linear_solver
-
         constrained = self.constraint_mask(**constraints)
         gidx = np.full(self.ndof, -1, dtype=np.int64)
         free = np.flatnonzero(~constrained)
@@ -252,17 +474,37 @@ class DiscreteModel:
         indptr, indices, pos_e, pos_f = fk.csr_pattern(
             self.tE.astype(np.int64), self.fquads.astype(np.int64), self.edofs.astype(np.int64),
             self.fdofs.astype(np.int64), gidx, self.nnodes, NDOF_NODE, nfree)
-        dm = DofMap(name, constrained, free, indptr, indices, pos_e, pos_f,
-                    make_linear_solver(self.linear_solver))
+        dm = DofMap(name, constrained, free, indptr, indices, pos_e, pos_f)
         self._dofmaps[name] = dm
         return dm
 
+    # ---------------------------------------------------------------- fields
+    def element_volumes(self, x: np.ndarray | None = None) -> np.ndarray:
+        if x is None:
+            return self.bases.vol
+        return np.einsum("eq,eq->e", np.linalg.det(self.deformation(x)), self.bases.dV)
+
+    def centroid_values(self, nodal: np.ndarray) -> np.ndarray:
+        return nodal[self.tE] @ self.bases.Nc[0]
+
+    def centroid_gradient(self, nodal: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
+        G = np.einsum("ea,eaI->eI", nodal[self.tE], self.bases.dNc[:, 0])
+        if F is None:
+            return G
+        return np.einsum("eIi,eI->ei", np.linalg.inv(F), G)          # F^-T Grad_X
+
+    def centroid_positions(self, x: np.ndarray) -> np.ndarray:
+        u, _ = self.split(x)
+        return (self.mesh.p[:, self.tE] + u[self.tE].transpose(2, 0, 1)).mean(axis=2).T
+
+    def unconfined_params(self, params):
+        return params
+
     def vtu_cells(self) -> tuple[str, np.ndarray]:
-        """(meshio cell type, (ncells, nvertices) connectivity in VTK order) of the mesh."""
         return self.mesh.cell_type, np.ascontiguousarray(self.mesh.t_vtk.T)
 
 
-class SpecimenModel(DiscreteModel):
+class SpecimenModel(NodalModel):
     """The 3D quarter disk: trilinear hexahedra, two symmetry planes, node rotations at the rim."""
 
     kind = "quarter_disk"
@@ -270,6 +512,7 @@ class SpecimenModel(DiscreteModel):
 
     def __init__(self, mesh: SpecimenMesh, linear_solver: str = "auto"):
         self.mesh = mesh
+        self._check_node_planes()
         self.linear_solver = linear_solver
         self.tE = mesh.t_skfem.T.copy()                       # (nel, 8) in skfem local order
         self.bases = _skfem_bases(mesh)
@@ -295,15 +538,7 @@ class SpecimenModel(DiscreteModel):
         self._Kf = np.empty((nf, 16, 16))
         self._Rf = np.empty((nf, 16))
 
-    # ---------------------------------------------------------------- dof helpers
-    def face_load(self, traction_z: float) -> np.ndarray:
-        """Consistent nodal forces (full dof vector) of a uniform axial traction (MPa) on the supply
-        face, per reference area (a dead load)."""
-        f = np.zeros(self.ndof)
-        nodal = np.einsum("fq,qa->fa", self.fdA, self.fN) * traction_z
-        np.add.at(f, NDOF_NODE * self.fquads + 2, nodal)
-        return f
-
+    # ---------------------------------------------------------------- constraints and scales
     def _geometric_constraints(self, mask: np.ndarray, rim_radial: bool) -> None:
         """Symmetry planes always; the chamber wall (u_r = 0 at the rim) when `rim_radial`.
 

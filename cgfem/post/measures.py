@@ -1,8 +1,9 @@
 """Measures of the postgrowth experiments (paper Sec. 2.6, Figs. 8-12): pure functions of arrays.
 
 Conventions (docs/theory.md §5):
-* node planes: node_layer 0 = drain face ... n_thickness = supply face; the extruded mesh has the same
-  in-plane node set on every plane, so node = plane * n_per_plane + column;
+* node planes: node_layer 0 = drain face ... n_thickness = supply face; node columns: the nodes
+  of one in-plane position, one per plane, given as the node of each column on a plane
+  (`DiscreteModel.plane_nodes`);
 * slices: `n_slices` groups of equal numbers of element layers, index 0 = S (supply side);
 * stresses in MPa, compression negative; strains are engineering, compression positive;
 * void ratio e = V / V_s - 1 (V current volume, V_s solid volume), averaged over a group as
@@ -153,15 +154,17 @@ def weighted_mean(values, weights, groups, n) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------ geometry
-def column_thickness(z: np.ndarray, node_layer: np.ndarray, n_thickness: int) -> np.ndarray:
-    """Per node column (same in-plane node on every plane): supply z minus drain z."""
-    return np.asarray(z)[node_layer == n_thickness] - np.asarray(z)[node_layer == 0]
+def column_thickness(z: np.ndarray, bottom: np.ndarray, top: np.ndarray) -> np.ndarray:
+    """Per node column: z of its supply-face node (`top`, one per column) minus z of its
+    drain-face node (`bottom`, the same columns)."""
+    return np.asarray(z)[top] - np.asarray(z)[bottom]
 
 
-def mean_height(z, node_layer, n_thickness, weights=None) -> float:
-    """Free-swelling height: mean over node columns of the nodal thickness (supply z - drain z),
-    weighted by the columns' face areas when `weights` (one per column) are given."""
-    return float(np.average(column_thickness(z, node_layer, n_thickness), weights=weights))
+def mean_height(z, bottom, top, weights=None) -> float:
+    """Free-swelling height: mean over node columns of the nodal thickness (supply z - drain z;
+    `bottom`, `top`: the drain- and supply-face node of each column), weighted by the columns'
+    face areas when `weights` (one per column) are given."""
+    return float(np.average(column_thickness(z, bottom, top), weights=weights))
 
 
 def rim_diameter(xy: np.ndarray, rim_nodes: np.ndarray) -> float:

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cgfem.errors import NumericalError
-from cgfem.solver.newton import NewtonResult, continuation, newton
+from cgfem.solver.newton import NewtonResult, newton
+from cgfem.solver.steps import Start, Step, run_step, solve_increment
 
 #: predicted starts (uniform strain, confined column) that already meet the tolerance are accepted
 #: without a Newton iteration (NewtonOptions.accept_converged_start); False only for benchmarks
@@ -65,34 +66,29 @@ def drained_equilibrium(sp, x, gs, *, platen_from: float, platen_to: float, name
     t0 = time.perf_counter()
     dm = sp.model.bc(bc)
     asm = sp.assembler
-    scales = sp.scales()
     x = set_platen(sp, x, platen_from)
     sp.model.set_pressure(x, 0.0)
     f0 = dm.stats["factorizations"]
 
-    def solve_at(xc, lo, hi):
+    def start(xc, lo, hi, _history):
         xt = xc.copy()
         h_lo = platen_from + lo * (platen_to - platen_from)
         h_hi = platen_from + hi * (platen_to - platen_from)
         _platen_predictor(sp, xt, h_hi - h_lo)
-        xt = set_platen(sp, xt, h_hi)
-        return newton(lambda y: asm.assemble(y, dm, gs, steady=True), xt, dm, sp.model, scales,
-                      _predicted(sp.newton_opts))
+        return Start(set_platen(sp, xt, h_hi), exact=True)
 
-    if platen_from == platen_to:
-        x, res = newton(lambda y: asm.assemble(y, dm, gs, steady=True), x, dm, sp.model, scales,
-                        sp.newton_opts)
-        ok, nsteps, nit, fail = res.converged, 1, res.iterations, res
-    else:
+    step = Step(name, dm, sp.model, lambda lam: (lambda y: asm.assemble(y, dm, gs, steady=True)),
+                sp.scales(), sp.newton_opts, exact_opts=_predicted(sp.newton_opts))
+    if platen_from != platen_to:
         opts = sp.step_opts
         if first_fraction is not None:
             opts = replace(opts, initial_fraction=max(first_fraction, opts.min_fraction))
-        x, cres = continuation(x, solve_at, opts, progress=progress)
-        ok, nsteps, nit, fail = cres.converged, len(cres.steps), cres.newton_iterations, cres.failure
-    stats = StepStats(name, ok, nsteps, nit, dm.stats["factorizations"] - f0,
-                      time.perf_counter() - t0)
-    if not ok:
-        raise NumericalError(_explain(fail, sp, "drained equilibrium"), step=name)
+        step = replace(step, stepping=opts, start=start, progress=progress)
+    x, cres = run_step(step, x)
+    stats = StepStats(name, cres.converged, len(cres.steps), cres.newton_iterations,
+                      dm.stats["factorizations"] - f0, time.perf_counter() - t0)
+    if not cres.converged:
+        raise NumericalError(_explain(cres.failure, sp, "drained equilibrium"), step=name)
     return x, stats
 
 
@@ -109,53 +105,40 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
     t0 = time.perf_counter()
     dm = sp.model.bc("permeation")
     asm = sp.assembler
-    scales = sp.scales(velocity_mm_per_s)
     f0 = dm.stats["factorizations"]
-    history = []
     column = None
     if predictor:
         from cgfem.protocol.predictor import make_column
 
         column = make_column(sp, gs)
-    nopts_pred = _predicted(sp.newton_opts)
     column_fails = [np.inf]             # the column has no steady state at or above this fraction
 
-    def solve_at(xc, lo, hi):
-        xt = xc
-        xp = None
+    def start(xc, lo, hi, history):
         if column is not None and hi < column_fails[0]:
             xp = column.steady(xc, hi * velocity_mm_per_s)
             if xp is None:
                 column_fails[0] = hi
-            else:
-                xt = xp
-        elif len(history) >= 2 and history[-1][0] == lo:
-            (l1, x1), (l0, x0) = history[-1], history[-2]
-            if l1 > l0:
-                xt = x1 + (hi - l1) / (l1 - l0) * (x1 - x0)     # secant predictor
-        ev = lambda y: asm.assemble(y, dm, gs, steady=True, velocity=hi * velocity_mm_per_s,
-                                    current_area=current_area)
-        # from the second step on, start with the factorization of the previous step
-        reuse = REUSE_ACROSS_STEPS and len(history) > 1
-        xn, res = newton(ev, xt, dm, sp.model, scales, nopts_pred if xp is not None
-                         else sp.newton_opts, allow_stale_start=reuse)
-        if not res.converged and xt is not xc and res.iterations <= 2:   # the predictor overshot
-            xn, res2 = newton(ev, xc, dm, sp.model, scales, sp.newton_opts)
-            res2.iterations += res.iterations
-            res = res2
-        if res.converged:
-            history.append((hi, xn))
-        return xn, res
+                return Start(xc)
+            return Start(xp, exact=True, predicted=True)
+        xs = history.secant(lo, hi)                          # secant predictor
+        return Start(xc) if xs is None else Start(xs, predicted=True)
 
-    history.append((0.0, x))
-    x_start = x
     # a fold in the flux (no steady state beyond it) shows as repeated cutbacks: stop at 2 % of
     # the flux and let the pressure-controlled continuation decide; if a steady state exists it
     # also delivers the start from which Newton reaches the target flux
     opts = replace(sp.step_opts, min_fraction=max(sp.step_opts.min_fraction, 0.02))
     if column is not None:
         opts = replace(opts, initial_fraction=1.0)
-    x, cres = continuation(x, solve_at, opts, progress=progress)
+    step = Step("permeation_steady", dm, sp.model,
+                lambda lam: (lambda y: asm.assemble(y, dm, gs, steady=True,
+                                                    velocity=lam * velocity_mm_per_s,
+                                                    current_area=current_area)),
+                sp.scales(velocity_mm_per_s), sp.newton_opts, stepping=opts, start=start,
+                exact_opts=_predicted(sp.newton_opts), retry_within=2,
+                # from the second step on, start with the factorization of the previous step
+                reuse_across_steps=REUSE_ACROSS_STEPS, progress=progress)
+    x_start = x
+    x, cres = run_step(step, x)
     stats = StepStats("permeation_steady", cres.converged, len(cres.steps), cres.newton_iterations,
                       dm.stats["factorizations"] - f0, time.perf_counter() - t0,
                       dict(velocity_fraction_reached=cres.lam))
@@ -166,11 +149,12 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
         target = velocity_mm_per_s * 1e3
         diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s)
         if diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.x_at_max is not None:
-            ev = lambda y: asm.assemble(y, dm, gs, steady=True, velocity=velocity_mm_per_s,
-                                        current_area=current_area)
-            xn, res = newton(ev, diag.x_at_max, dm, sp.model, scales, sp.newton_opts)
+            # one Newton solve at the target flux from the pressure-controlled state
+            direct = replace(step, stepping=None, start=None, reuse_across_steps=False)
+            xn, res = run_step(direct, diag.x_at_max)
             if res.converged:
-                stats.converged, stats.newton_iterations = True, stats.newton_iterations + res.iterations
+                stats.converged = True
+                stats.newton_iterations = stats.newton_iterations + res.newton_iterations
                 stats.extra["via_pressure_control"] = True
                 stats.wall_s = time.perf_counter() - t0
                 return xn, stats
@@ -216,7 +200,16 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
     """
     dm = sp.model.bc("pressure_control")
     sup = sp.mesh.nodes("supply")
-    scales = sp.scales(v_target_mm_per_s)
+
+    def start(xc, lo, hi, _history):
+        xt = xc.copy()
+        sp.model.set_pressure(xt, hi, sup)
+        return Start(xt)
+
+    # load parameter: the prescribed supply pressure, MPa (drain p = 0)
+    step = Step("pressure_control", dm, sp.model,
+                lambda P: (lambda y: sp.assembler.assemble(y, dm, gs, steady=True)),
+                sp.scales(v_target_mm_per_s), sp.newton_opts, start=start)
     x = x_drained.copy()
     P, dP = 0.0, dp0_MPa
     curve = [(0.0, 0.0)]
@@ -224,10 +217,7 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
     x_best = x
     reason = "pressure limit reached"
     while P < dp_max_MPa:
-        xt = x.copy()
-        sp.model.set_pressure(xt, P + dP, sup)
-        xn, res = newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True), xt, dm, sp.model,
-                         scales, sp.newton_opts)
+        xn, res = solve_increment(step, x, P, P + dP)
         if not res.converged:
             if dP < max(1e-4 * dp0_MPa, 0.01 * P):          # pressure resolved to 1 %
                 reason = ("the drain-side pores close" if res.reason == "pore_collapse"

@@ -34,7 +34,7 @@ import numpy as np
 from cgfem.errors import InputError, NumericalError
 from cgfem.growth.state import Densities, SpecimenGrowth
 from cgfem.post import measures as pm
-from cgfem.protocol.postgrowth_solves import _columns, _current, compress, unload  # noqa: F401
+from cgfem.protocol.postgrowth_solves import _current, compress, unload
 from cgfem.protocol.postgrowth_tables import (CC_COLUMNS, RELEASE_COLUMNS, SLICE_TAIL,  # noqa: F401
                                               ha_column, write_day_tables, write_released_vtu)
 
@@ -70,11 +70,11 @@ def _cc_point(sp, x, gs, dm, Vs, groups, n, planes, z_ref, h_ref, strain):
     ev = sp.assembler.assemble(x, dm, gs, steady=True, with_tangent=False)
     total_szz = model.axial_force(ev.R_full, "supply") / model.face_area("supply")
     cf = centroid_fields(sp, x, gs)
-    V = pm.element_volumes(model.deformation(x), model.bases.dV)
+    V = model.element_volumes(x)
     szz = pm.weighted_mean(cf.T[:, 2, 2], V, groups, n)
     szz[-1] = total_szz
     z = _current(sp, x)[:, 2]
-    eps = np.append(pm.slice_strains(z, z_ref, mesh.node_layer, planes), 1.0 - z[sup].mean() / h_ref)
+    eps = np.append(pm.slice_strains(z, z_ref, model.node_layer, planes), 1.0 - z[sup].mean() / h_ref)
     if strain == 0.0:
         eps[:] = 0.0
     e = pm.void_ratio(pm.with_total(pm.group_sum(V, groups, n)), pm.with_total(pm.group_sum(Vs, groups, n)))
@@ -141,7 +141,7 @@ def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) 
     z = pos[:, 2]
     rim = mesh.nodes("outer")
     drain_rim = np.intersect1d(rim, mesh.nodes("drain"))
-    V = pm.element_volumes(model.deformation(x_r), model.bases.dV)
+    V = model.element_volumes(x_r)
     c = cfg.specimen.composition
     sg0 = SpecimenGrowth.day0(cfg, sg.V0, sp.F0c)
     wwi_e = pm.wet_weight(sg.V0, sg0.solid_volume(rho), sg0.m_gag + sg0.m_col + sg0.m_other, rho.water)
@@ -150,7 +150,8 @@ def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) 
                                 rho_gag=rho.gag, rho_col=rho.col, scale=model.specimen_scale)
     release_row = {
         "day": day,
-        "height_mm": pm.mean_height(z, mesh.node_layer, mesh.n_thickness, model.column_weights()),
+        "height_mm": pm.mean_height(z, model.plane_nodes(0), model.plane_nodes(mesh.n_thickness),
+                                    model.column_weights()),
         "diameter_mm": pm.rim_diameter(pos, rim),
         "edge_lift_um": 1e3 * pm.edge_lift(z, drain_rim, model.axis_drain_node()),
         "ww_mg": float(comp["ww_mg"][-1]), "wwi_mg": float(comp["wwi_mg"][-1]),

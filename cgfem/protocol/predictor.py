@@ -61,16 +61,20 @@ def _column_material(lam, Hp, Hc, phi, alpha1, alpha2, mu, fib_dir, fib_mod, law
 
 
 class Column:
-    """The confined column of a specimen (node planes and per-layer growth state)."""
+    """The confined column of a specimen (its model's node planes, `DiscreteModel.column_layout`,
+    and the per-layer growth state). `layout`: the model's, when None."""
 
-    def __init__(self, sp, gs):
-        mesh = sp.mesh
-        n = mesh.n_thickness
-        nl, lay = mesh.node_layer, mesh.layer
-        Zn = mesh.p[2]
+    def __init__(self, sp, gs, layout=None):
+        if layout is None:
+            layout = sp.model.column_layout()
+            if layout is None:
+                raise ValueError("the model has no node planes for the confined-column reduction")
+        n = layout.n_thickness
+        nl, lay = layout.node_layer, layout.layer
+        Zn = layout.Z
         cnt_n = np.bincount(nl, minlength=n + 1)
         self.Z = np.bincount(nl, Zn, minlength=n + 1) / cnt_n
-        flat = np.abs(Zn - self.Z[nl]).max() <= 1e-12 * mesh.height_mm
+        flat = np.abs(Zn - self.Z[nl]).max() <= 1e-12 * layout.height_mm
         cnt = np.bincount(lay, minlength=n).astype(float)
 
         def layer_mean(a):
@@ -90,12 +94,13 @@ class Column:
         self.n = n
         self.H0 = float(self.Z[-1] - self.Z[0])
         self.sp = sp
+        self.layout = layout
 
     # ------------------------------------------------------------------ state <-> mesh
     def restrict(self, x):
         """Plane means (u_z, p) of a full dof vector."""
         u, p = self.sp.model.split(x)
-        nl = self.sp.mesh.node_layer
+        nl = self.layout.node_layer
         cnt = np.bincount(nl, minlength=self.n + 1)
         return (np.bincount(nl, u[:, 2], minlength=self.n + 1) / cnt,
                 np.bincount(nl, p, minlength=self.n + 1) / cnt)
@@ -104,7 +109,7 @@ class Column:
         """Copy of x with u_z and p of every node set from its node plane (u_x, u_y kept)."""
         x = x.copy()
         u, pp = self.sp.model.split(x)
-        nl = self.sp.mesh.node_layer
+        nl = self.layout.node_layer
         u[:, 2] = uz[nl]
         pp[:] = p[nl]
         return x
@@ -249,17 +254,12 @@ class Column:
 
     def layer_means(self, Jq):
         """Per-layer means of an (nel, nqp) array (e.g. J of the previous step)."""
-        lay = self.sp.mesh.layer
+        lay = self.layout.layer
         return np.bincount(lay, Jq.mean(axis=1), minlength=self.n) / np.bincount(lay, minlength=self.n)
 
 
 def make_column(sp, gs):
-    """The Column of a layered 3D specimen (quarter-disk mesh with node planes), else None (e.g.
-    a model without node planes, for which the predictor does not apply)."""
-    mesh = getattr(sp, "mesh", None)
-    if mesh is None or not all(hasattr(mesh, a) for a in ("node_layer", "layer", "n_thickness", "p")):
-        return None
-    if getattr(mesh.p, "shape", (0,))[0] != 3 or not hasattr(sp.model, "split"):
-        return None
-    return Column(sp, gs)
-
+    """The Column of the specimen when its model has node planes for the reduction
+    (`DiscreteModel.column_layout`), else None (the predictor does not apply)."""
+    layout = sp.model.column_layout()
+    return None if layout is None else Column(sp, gs, layout)

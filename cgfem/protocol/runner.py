@@ -82,7 +82,7 @@ def start_state(ctx: RunContext) -> DayState:
     """Precompression of the day-0 specimen (drained, platen 0.29 -> 0.25 mm)."""
     sp, cfg = ctx.sp, ctx.cfg
     t0 = time.perf_counter()
-    sg = SpecimenGrowth.day0(cfg, sp.model.bases.vol, sp.F0c)
+    sg = SpecimenGrowth.day0(cfg, sp.model.element_volumes(), sp.F0c)
     set_material_day(sp, cfg, 0)
     x = np.zeros(sp.model.ndof)
     h0 = platen_height_mm(cfg, 0)
@@ -211,8 +211,8 @@ def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
 
 def _reequilibrate_gradually(ctx, state, sg_new):
     """Continuation in the growth increment when one Newton solve cannot take the whole day."""
+    from cgfem.solver.steps import Step, run_step
     from cgfem.state import GrowthState
-    from cgfem.solver.newton import continuation, newton
 
     sp = ctx.sp
     g0, g1 = state.growth.mechanics(ctx.rho), sg_new.mechanics(ctx.rho)
@@ -222,12 +222,13 @@ def _reequilibrate_gradually(ctx, state, sg_new):
         mix = lambda a, b: (1 - lam) * a + lam * b
         return GrowthState(mix(g0.Hp, g1.Hp), mix(g0.Hc, g1.Hc), mix(g0.phi_s_ref, g1.phi_s_ref))
 
-    def solve_at(x, lo, hi):
-        gs = at(hi)
-        return newton(lambda y: sp.assembler.assemble(y, dm, gs, steady=True), x, dm, sp.model,
-                      sp.scales(), sp.newton_opts)
+    def residual(lam):
+        gs = at(lam)
+        return lambda y: sp.assembler.assemble(y, dm, gs, steady=True)
 
-    x, cres = continuation(state.x, solve_at, sp.step_opts)
+    step = Step("re-equilibration", dm, sp.model, residual, sp.scales(), sp.newton_opts,
+                stepping=sp.step_opts)
+    x, cres = run_step(step, state.x)
     if not cres.converged:
         from cgfem.protocol.permeation import _explain
 
@@ -341,6 +342,8 @@ def draw_figures(run_dir, log=None) -> None:
 
 
 def _finish(ctx, cfg, t_start, status, failure, write_run_json):
+    from cgfem.solver.linear import solver_for
+
     dms = ctx.sp.model.dofmaps
     info = {
         "status": status,
@@ -349,7 +352,8 @@ def _finish(ctx, cfg, t_start, status, failure, write_run_json):
         "wall_s": round(time.perf_counter() - t_start, 3),
         "wall_split_s": ctx.timers.as_dict(),
         "mesh": {"elements": ctx.sp.model.nel, "nodes": ctx.sp.model.nnodes},
-        "linear_solver": next(iter(dms.values())).solver.name if dms else None,
+        "linear_solver": solver_for(next(iter(dms.values())), ctx.sp.model.linear_solver).name
+        if dms else None,
         "dofmaps": {k: {"free_dofs": int(d.nfree), "nnz": int(d.nnz), **d.stats}
                     for k, d in dms.items()},
         "steps": ctx.steps,

@@ -10,15 +10,15 @@ from cgfem.constitutive import kernels as ck
 from cgfem.constitutive.params import MaterialParams, material_params_from_config
 from cgfem.constitutive.permeability import permeability
 from cgfem.constitutive.prestretch import collagen_prestretch
+from cgfem.fem import DiscreteModel
+from cgfem.fem import build_model as build_fem_model
 from cgfem.fem.assembly import Assembler, GrowthState
-from cgfem.fem.model import SpecimenModel
-from cgfem.mesh import quarter_disk
 from cgfem.solver.newton import NewtonOptions, Scales, SteppingOptions
 
 
 @dataclass
 class Specimen:
-    model: SpecimenModel
+    model: DiscreteModel
     params: MaterialParams
     assembler: Assembler
     F0c: np.ndarray
@@ -46,20 +46,12 @@ class Specimen:
         return Scales(force, flow)
 
 
-def build_model(cfg, mesh=None):
-    """The discretised specimen of `mesh.kind`: the 3D quarter disk or the axisymmetric meridian."""
-    from cgfem.mesh import meridian
-
-    kind = cfg.mesh.kind
-    if mesh is None:
-        make = meridian if kind == "axisymmetric" else quarter_disk
-        mesh = make(cfg.specimen.diameter_mm / 2.0, cfg.specimen.height_mm, cfg.mesh.n_thickness,
-                    cfg.mesh.n_radial)
-    if mesh.cell_type == "quad":
-        from cgfem.fem.axisymmetric import AxisymmetricModel
-
-        return AxisymmetricModel(mesh, cfg.solver.linear)
-    return SpecimenModel(mesh, cfg.solver.linear)
+def build_model(cfg, mesh=None) -> DiscreteModel:
+    """The discretised specimen of a config (`cgfem.fem.build_model` on its mesh, specimen and
+    solver sections); `mesh`: a mesh built elsewhere."""
+    return build_fem_model(cfg.mesh, radius_mm=cfg.specimen.diameter_mm / 2.0,
+                           height_mm=cfg.specimen.height_mm, linear_solver=cfg.solver.linear,
+                           mesh=mesh)
 
 
 def build_specimen(cfg, mesh=None) -> Specimen:
@@ -67,15 +59,9 @@ def build_specimen(cfg, mesh=None) -> Specimen:
     params = material_params_from_config(cfg)
     model = build_model(cfg, mesh)
     asm = Assembler(model, params)
-    free_asm = asm
-    if model.kind == "axisymmetric" and cfg.mesh.fiber_frame == "azimuthal_average":
-        # In every radially confined step (u_r = 0: precompression, permeation, growth,
-        # re-equilibration, transfer, CC) each in-plane direction is stretched alike, so the
-        # fibre frame's azimuth does not matter and the nine families (E1 = e_r) give the exact
-        # answer at a ninth of the cost; only the free release sees the azimuthal average.
-        from cgfem.fem.axisymmetric import azimuthal_average_params
-
-        free_asm = Assembler(model, azimuthal_average_params(params, cfg.mesh.azimuth_samples))
+    # the material of states without radial confinement (the free release) is the model's choice
+    free_params = model.unconfined_params(params)
+    free_asm = asm if free_params is params else Assembler(model, free_params)
     F0c = collagen_prestretch(params)
     s, n = cfg.solver.stepping, cfg.solver.newton
     return Specimen(model, params, asm, F0c, model.mesh.height_mm, model.mesh.radius_mm,
@@ -119,7 +105,7 @@ class CentroidFields:
 
 def centroid_fields(sp: Specimen, x: np.ndarray, gs: GrowthState) -> CentroidFields:
     m, prm = sp.model, sp.params
-    u, p = m.split(x)
+    _, p = m.split(x)
     Fq = m.deformation(x, centroid=True)           # (nel,1,3,3)
     J = np.linalg.det(Fq)
     T = np.empty_like(Fq)
@@ -130,13 +116,8 @@ def centroid_fields(sp: Specimen, x: np.ndarray, gs: GrowthState) -> CentroidFie
     dk = np.empty_like(J)
     pst = np.zeros(J.shape, dtype=np.int8)
     permeability(J, gs.phi_s_ref, prm.law, prm.k0_mm2_per_MPa_s, prm.M, prm.e0, k, dk, pst)
-    pe = p[m.tE]
-    G = np.einsum("ea,eaI->eI", pe, m.bases.dNc[:, 0])
     Fc = Fq[:, 0]
-    Finv = np.linalg.inv(Fc)
-    gx = np.einsum("eIi,eI->ei", Finv, G)           # F^-T grad_X p
-    w = -k[:, 0, None] * gx
+    w = -k[:, 0, None] * m.centroid_gradient(p, Fc)           # Darcy: -k F^-T grad_X p
     principal = np.linalg.eigvalsh(T[:, 0])
-    xc = (m.mesh.p[:, m.tE] + u[m.tE].transpose(2, 0, 1)).mean(axis=2).T
-    return CentroidFields(Fc, J[:, 0], T[:, 0], principal, pe @ m.bases.Nc[0], w, k[:, 0],
-                          gs.phi_s_ref / J[:, 0], xc)
+    return CentroidFields(Fc, J[:, 0], T[:, 0], principal, m.centroid_values(p), w, k[:, 0],
+                          gs.phi_s_ref / J[:, 0], m.centroid_positions(x))

@@ -1,7 +1,10 @@
 """Sparse direct solvers with the pattern analysed once.
 
 `make_linear_solver(kind)` returns an object with `factorize(A)` (CSR, fixed pattern: the first call
-analyses the pattern, later calls only refactor numerically) and `solve(b)`.
+analyses the pattern, later calls only refactor numerically) and `solve(b)`. `solver_for(dm, kind)`
+is the one solver of a constraint set (a `cgfem.fem.model.DofMap`), made on first use and kept as
+long as the DofMap lives: the pattern is analysed once per constraint set, and a factorization
+left by one solve is there for the next (`newton(..., allow_stale_start=True)`).
 
 * ``pardiso``: MKL PARDISO through pypardiso (real nonsymmetric, mtype 11): phase 11 once per pattern,
   phase 22 per factorization, phase 33 per solve. x86-64 only.
@@ -10,6 +13,8 @@ analyses the pattern, later calls only refactor numerically) and `solve(b)`.
 """
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 import scipy.sparse as sp
@@ -183,3 +188,16 @@ def make_linear_solver(kind: str = "auto"):
     if kind == "superlu":
         return SuperLUSolver()
     raise ValueError(f"unknown linear solver {kind!r}")
+
+
+#: the linear solver of each constraint set, keyed by the DofMap (identity; dropped with it)
+_SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def solver_for(dm, kind: str = "auto"):
+    """The linear solver attached to the constraint set `dm`: `make_linear_solver(kind)` on the
+    first call for that DofMap, the same object afterwards (whatever `kind` then says)."""
+    solver = _SOLVERS.get(dm)
+    if solver is None:
+        solver = _SOLVERS[dm] = make_linear_solver(kind)
+    return solver

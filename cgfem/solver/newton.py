@@ -12,6 +12,8 @@ from typing import Callable
 
 import numpy as np
 
+from cgfem.solver.linear import solver_for
+
 
 @dataclass
 class NewtonOptions:
@@ -61,10 +63,13 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     `allow_stale_start`: begin with the factorization the previous solve on this pattern left
     (time stepping); otherwise each call starts with a fresh factorization, so that a result does
     not depend on what was solved before (a resumed run repeats an uninterrupted one exactly).
-    Returns the final x (the input x unchanged when not converged) and the result record.
+    The linear solver is the one attached to `dm` (`cgfem.solver.linear.solver_for`, of the kind
+    `model.linear_solver`). Returns the final x (the input x unchanged when not converged) and the
+    result record.
     """
     t_asm = t_fac = t_sol = 0.0
     is_p = dm.is_pressure
+    solver = solver_for(dm, model.linear_solver)
     t0 = time.perf_counter()
     ev = evaluate(x)
     t_asm += time.perf_counter() - t0
@@ -80,7 +85,7 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
     xk = x
     # a factorization left by the previous solve on this pattern is tried first (modified Newton)
     stale = (allow_stale_start and opts.reuse_factorization
-             and getattr(dm.solver, "has_factorization", False))
+             and solver.has_factorization)
     for it in range(1, opts.max_iter + 1):
         ru, rp = _norms(ev.R, is_p)
         if ru <= tol_u and rp <= tol_p and (it > 1 or (
@@ -93,13 +98,13 @@ def newton(evaluate: Callable, x: np.ndarray, dm, model, scales: Scales,
             if not stale:
                 t0 = time.perf_counter()
                 try:
-                    dm.solver.factorize(ev.K)
+                    solver.factorize(ev.K)
                 except RuntimeError:         # SuperLU: "Factor is exactly singular"
                     return x, NewtonResult(False, it, "singular", ru, rp, ev.min_pore, ev.worst_element)
                 t_fac += time.perf_counter() - t0
                 dm.stats["factorizations"] += 1
             t0 = time.perf_counter()
-            dxf = dm.solver.solve(-ev.R)
+            dxf = solver.solve(-ev.R)
             t_sol += time.perf_counter() - t0
             dm.stats["solves"] += 1
             if np.all(np.isfinite(dxf)):
