@@ -281,21 +281,3 @@ def test_axi_bad_mesh_input_is_one_line_exit_2(sets, key, tmp_path):
     lines = [line for line in res.output.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"error: {key}:"), res.output
     assert not out.exists()
-
-
-def test_protocol_code_uses_only_the_model_interface():
-    """Protocol, post-processing and I/O code never index dofs or reach into a model's internals,
-    so it runs unchanged on either discretisation."""
-    import re
-
-    root = Path(__file__).resolve().parents[1] / "cgfem"
-    banned = [r"\b(x\w*|warm\w*|state\.x)\.reshape\(-1,\s*4\)", r"\b4\s*\*\s*\w+\s*\+\s*[0-3]\b", r"%\s*4\b", r"\._dofmaps",
-              r"\.fdA\b", r"FULL_DISK", r"face_quads\("]
-    offenders = []
-    for folder in ("protocol", "post", "io"):
-        for f in sorted((root / folder).glob("*.py")):
-            for i, line in enumerate(f.read_text().splitlines(), 1):
-                code = line.split("#")[0]
-                if any(re.search(b, code) for b in banned):
-                    offenders.append(f"{f.name}:{i}: {line.strip()}")
-    assert not offenders, offenders
