@@ -13,8 +13,8 @@ the permeation problem split into its parts (median of --repeat calls, after num
   full assembly                fem.assembly.Assembler.assemble, tangent included (as a factorization
                                needs it), default path and reference path
   residual-only assembly       what a line-search trial or a kept factorization needs
-  factorization                dm.solver.factorize (first call: pattern analysis + numeric)
-  solve                        dm.solver.solve
+  factorization                solver_for(dm).factorize (first call: pattern analysis + numeric)
+  solve                        solver_for(dm).solve
 
 then PARDISO options on the same matrix (iparm: ordering, parallel factorization, refinement,
 pivoting), optionally PARDISO against SuperLU, and the whole `cgfem run` of day 0 (start-up to
@@ -265,7 +265,7 @@ def main(argv=None):
     from cgfem.growth.state import Densities, SpecimenGrowth
     from cgfem.protocol.permeation import drained_equilibrium
     from cgfem.protocol.specimen import build_specimen
-    from cgfem.solver.linear import make_linear_solver
+    from cgfem.solver.linear import make_linear_solver, solver_for
 
     cfg = load_config(args.config, args.overrides)
     threads = cfg.solver.threads
@@ -293,7 +293,7 @@ def main(argv=None):
     t_dofmap = time.perf_counter() - t0
     print(f"# Newton benchmark: {Path(args.config).name}, {m.nel} elements, {m.nnodes} nodes, "
           f"threads {threads} (numba {numba.get_num_threads()}, layer {numba.threading_layer()}), "
-          f"linear solver {dm.solver.name}\n")
+          f"linear solver {solver_for(dm, m.linear_solver).name}\n")
     print(f"model build {t_build:.2f} s; precompression {t_pre:.2f} s ({st_pre.steps} steps, "
           f"{st_pre.newton_iterations} Newton iterations, {st_pre.factorizations} factorizations); "
           f"permeation dof map + pattern {t_dofmap:.2f} s\n")

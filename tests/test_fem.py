@@ -89,6 +89,7 @@ def test_steady_state_found_through_pressure_control_when_flux_continuation_stal
     """If flux continuation gives up although a steady state exists, the pressure-controlled
     continuation reaches the target flux and Newton finishes there: same state as the direct path."""
     import cgfem.protocol.permeation as pm
+    import cgfem.solver.steps as steps
     from cgfem.solver.newton import ContinuationResult
 
     sp = build_specimen(small_config(n_thickness=3, n_radial=2))
@@ -97,7 +98,7 @@ def test_steady_state_found_through_pressure_control_when_flux_continuation_stal
                                    platen_to=0.25, name="pre")
     x_direct, _ = pm.permeate_steady(sp, x0, gs, 2e-4)
     stalled = lambda x, solve_at, opts, **kw: (x, ContinuationResult(False, 0.0, [], None, 0))
-    monkeypatch.setattr(pm, "continuation", stalled)
+    monkeypatch.setattr(steps, "continuation", stalled)        # the flux continuation stalls
     x_fallback, st = pm.permeate_steady(sp, x0, gs, 2e-4)
     assert st.converged and st.extra.get("via_pressure_control")
     assert np.abs(x_fallback - x_direct).max() < 1e-7 * np.abs(x_direct).max()

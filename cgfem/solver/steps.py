@@ -123,4 +123,4 @@ def run_step(step: Step, x0: np.ndarray) -> tuple[np.ndarray, ContinuationResult
         return x, ContinuationResult(False, step.lam0, [], res, res.iterations)
     history = History(step.lam0, x0)
     return continuation(x0, lambda x, lo, hi: solve_increment(step, x, lo, hi, history),
-                        step.stepping, step.lam0, step.lam1, progress=step.progress)
+                        step.stepping, lam0=step.lam0, lam1=step.lam1, progress=step.progress)
