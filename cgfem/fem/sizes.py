@@ -12,10 +12,8 @@ exact formulas of the two discretisations (tests/test_hardening.py builds the mo
 
 The factor fill nnz(L + U) = a * nfree^b follows power laws in the number of free dofs fitted to
 PARDISO and SuperLU factorizations of the real patterns (quarter disk 210 ... 19 500 elements,
-meridian 60 ... 48 000 elements); the memory of the loaded libraries was measured per kind.
-
->>> counts("axisymmetric", n_radial=26, n_thickness=12)["nodes"]
-351
+meridian 60 ... 48 000 elements); the memory of the loaded libraries was measured per kind
+(the doctest of `cgfem.resources` runs `counts`).
 """
 
 from __future__ import annotations
