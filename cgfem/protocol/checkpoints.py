@@ -33,6 +33,14 @@ class DayState:
     growth: SpecimenGrowth
 
 
+def snapshot(state: DayState) -> DayState:
+    """A copy of `state` holding exactly what `load_checkpoint` gives back for it (own contiguous
+    arrays), so a day state kept in memory and one read from its checkpoint start the postgrowth
+    experiments identically."""
+    arrays = {k: np.array(v) for k, v in state.growth.to_arrays().items()}
+    return DayState(int(state.day), np.array(state.x), SpecimenGrowth.from_arrays(arrays))
+
+
 def checkpoint_path(run_dir: Path, day: int) -> Path:
     return Path(run_dir) / "checkpoints" / f"day_{day:03d}.npz"
 

@@ -209,13 +209,34 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
         progress = Progress(False, max(days) if days else 0)
     if sp is None:
         sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    done = []
-    for d in days:
+
+    def state_of(d):
         path = checkpoint_path(run_dir, d)
         if not path.exists():
             raise InputError(f"{path}: no checkpoint for day {d}")
-        state = load_checkpoint(path, sp.model.nel, sp.model.ndof)
+        return load_checkpoint(path, sp.model.nel, sp.model.ndof)
+
+    def write(res):
+        write_day_tables(run_dir, res)
+        if cfg.output.vtu:
+            write_released_vtu(run_dir, sp, res)
+
+    return [day_summary(res) for res in postgrowth_days(cfg, sp, days, state_of, progress, [], write)]
+
+
+def day_summary(res: PostgrowthResult) -> dict:
+    """What `run_postgrowth_days` returns for one day."""
+    return {"day": res.day, "h_ref_mm": res.h_ref_mm, "release": res.release_row,
+            "slices": res.slice_rows, "cc": res.cc_rows, "timings": res.timings, "stats": res.stats}
+
+
+def postgrowth_days(cfg, sp, days, state_of, progress, results: list, write=None) -> list:
+    """The postgrowth experiments of `days` on the states `state_of(day)` gives; each finished day's
+    PostgrowthResult is appended to `results` (so the days before a failure stay there) and passed
+    to `write` (the run folder's tables and VTU; None: nothing written). Returns `results`."""
+    rho = Densities.from_config(cfg)
+    for d in days:
+        state = state_of(d)
         try:
             res = postgrowth_day(cfg, sp, state, rho, progress)
         except NumericalError as exc:
@@ -224,10 +245,10 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
                 exc.args = (f"day {d}, postgrowth: {exc.args[0]}",)
             raise
         t0 = time.perf_counter()
-        write_day_tables(run_dir, res)
-        if cfg.output.vtu:
-            write_released_vtu(run_dir, sp, res)
+        if write is not None:
+            write(res)
         res.timings["io_s"] = time.perf_counter() - t0
+        results.append(res)
         r = res.release_row
         tot = {row["slice"]: row for row in res.slice_rows}["total"]
         ha = ", ".join(f"{tot[ha_column(e)]:.3f}" for e in cfg.postgrowth.cc_strains)
@@ -235,6 +256,4 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
                      f"k0 {tot['k0_m2_per_Pa_s']:.3e} m2/Pa s, M {tot['M']:.3f}; released "
                      f"h {r['height_mm']:.4f} mm, d {r['diameter_mm']:.4f} mm, edge lift "
                      f"{r['edge_lift_um']:.2f} um ({res.timings['total_s']:.1f} s)")
-        done.append({"day": d, "h_ref_mm": res.h_ref_mm, "release": r, "slices": res.slice_rows,
-                     "cc": res.cc_rows, "timings": res.timings, "stats": res.stats})
-    return done
+    return results

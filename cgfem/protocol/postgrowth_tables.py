@@ -48,18 +48,44 @@ def _slice_columns(rows: list[dict]) -> list[str]:
     return ["day", "slice", *ha, *SLICE_TAIL]
 
 
+def _cc_order(r):
+    return int(r["day"]), float(r["strain"]), _slice_key(r["slice"])
+
+
+def _slice_order(r):
+    return int(r["day"]), _slice_key(r["slice"])
+
+
+def _release_order(r):
+    return int(r["day"])
+
+
 def write_day_tables(run_dir: Path, res: PostgrowthResult) -> None:
     from cgfem.io.tables import read_csv_rows
 
     tables = Path(run_dir) / "tables"
-    _replace_rows(tables / "cc.csv", res.day, res.cc_rows, CC_COLUMNS,
-                  lambda r: (int(r["day"]), float(r["strain"]), _slice_key(r["slice"])))
+    _replace_rows(tables / "cc.csv", res.day, res.cc_rows, CC_COLUMNS, _cc_order)
     old = [r for r in read_csv_rows(tables / "slices.csv") if int(r["day"]) != res.day]
     _replace_rows(tables / "slices.csv", res.day, res.slice_rows,
-                  _slice_columns(old + res.slice_rows),
-                  lambda r: (int(r["day"]), _slice_key(r["slice"])))
+                  _slice_columns(old + res.slice_rows), _slice_order)
     _replace_rows(tables / "release.csv", res.day, [res.release_row], RELEASE_COLUMNS,
-                  lambda r: int(r["day"]))
+                  _release_order)
+
+
+def postgrowth_frames(results: list[PostgrowthResult], cc_strains) -> dict:
+    """cc, slices and release of `results` as DataFrames at full precision: the rows, columns and
+    order `write_day_tables` gives the CSV files (the last result of a day counts); with no result,
+    empty tables with the columns of `cc_strains`."""
+    import pandas as pd
+
+    by_day = {res.day: res for res in results}.values()
+    cc = sorted((r for res in by_day for r in res.cc_rows), key=_cc_order)
+    slices = sorted((r for res in by_day for r in res.slice_rows), key=_slice_order)
+    release = sorted((res.release_row for res in by_day), key=_release_order)
+    columns = _slice_columns(slices or [{ha_column(e): None for e in cc_strains}])
+    return {"cc": pd.DataFrame(cc, columns=CC_COLUMNS),
+            "slices": pd.DataFrame(slices, columns=columns),
+            "release": pd.DataFrame(release, columns=RELEASE_COLUMNS)}
 
 
 def write_released_vtu(run_dir: Path, sp, res: PostgrowthResult) -> Path:

@@ -5,6 +5,13 @@ the permeation of days 0..N-1, followed by the drained re-equilibration of the g
 stressed specimen in the bioreactor (radius held at the chamber wall, drain fixed, platen at the
 precompression height). `checkpoints/day_NNN.npz` holds the state with NNN increments; a run can be
 resumed from the last one and loses at most the day in progress.
+
+One driver, `run_protocol(cfg, sink)`, produces the rows of the tables (`RunContext.daily`,
+`.profiles`, `.postgrowth`) and the day states; what else happens to them is the sink's job: the base
+`Sink` keeps everything in memory (`cgfem.evaluate`: no file written), `RunFolder` writes the run
+folder of `cgfem run` (tables after every day, VTU, checkpoints, run.json, figures, resume). The
+postgrowth experiments start from the day states kept in memory (only those of `postgrowth.days`);
+a resumed run reads the states of days before the resume point from their checkpoints.
 """
 
 from __future__ import annotations
@@ -21,7 +28,7 @@ from cgfem.growth.state import Densities, SpecimenGrowth, grow
 from cgfem.growth.triggers import stimulated_mask
 from cgfem.io.tables import write_csv
 from cgfem.protocol.checkpoints import (DayState, checkpoint_path, last_checkpoint,  # noqa: F401
-                                        load_checkpoint, load_warm_start, save_checkpoint)
+                                        load_checkpoint, load_warm_start, save_checkpoint, snapshot)
 from cgfem.protocol.fields import daily_row, layer_profiles, platen_stress
 from cgfem.protocol.permeation import (drained_equilibrium, permeate_steady, permeate_transient,
                                        supply_pressure)
@@ -67,7 +74,7 @@ def set_threads(n: int) -> None:
 @dataclass
 class RunContext:
     cfg: object
-    run_dir: Path
+    run_dir: Path | None
     sp: Specimen
     rho: Densities
     progress: Progress
@@ -76,6 +83,9 @@ class RunContext:
     profiles: list = field(default_factory=list)
     vtu_entries: list = field(default_factory=list)
     steps: list = field(default_factory=list)
+    postgrowth: list = field(default_factory=list)     # PostgrowthResult of each finished day
+    keep_days: set = field(default_factory=set)        # the postgrowth days, whose states are kept
+    kept: dict = field(default_factory=dict)           # day -> DayState of those days
 
 
 def start_state(ctx: RunContext) -> DayState:
@@ -241,21 +251,70 @@ def _reequilibrate_gradually(ctx, state, sg_new):
 def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
                    postgrowth: bool = True) -> dict:
     """Run the protocol of `cfg` into `run_dir` (which the caller prepared); returns run info."""
-    from cgfem.io.provenance import write_run_json
-    from cgfem.io.vtu import read_pvd
+    out = run_protocol(cfg, RunFolder(run_dir, resume), quiet=quiet, postgrowth=postgrowth)
+    if out.failure is not None:
+        raise out.failure
+    return out.info
 
-    t_start = time.perf_counter()
-    run_dir = Path(run_dir)
-    n_days = cfg.protocol.growth.days
-    set_threads(cfg.solver.threads)
-    progress = Progress(quiet, n_days)
-    sp = build_specimen(cfg)
-    ctx = RunContext(cfg, run_dir, sp, Densities.from_config(cfg), progress)
-    ctx._warm_base = None
-    if resume:
+
+@dataclass
+class RunOutcome:
+    status: str            # run.json's words: done | numerical_failure | out_of_memory
+    failure: Exception | None
+    ctx: RunContext
+    info: dict
+
+
+class Sink:
+    """Where a run's rows and states go besides memory: nowhere (this base class, `cgfem.evaluate`).
+
+    `run_protocol` calls `open` once the specimen is built, `day_state` for every drained state
+    (day 0 after the precompression, then after each growth increment), `day_recorded` after each
+    day's rows are appended, `postgrowth_day` after each postgrowth day, and `finish` at the end
+    (`interrupted` on Ctrl-C)."""
+
+    run_dir = None
+    ctx = None
+
+    def open(self, ctx: RunContext):
+        """None to start from the precompression, or (state, warm, warm_base) to resume."""
+        self.ctx = ctx
+        return None
+
+    def day_state(self, ctx: RunContext, state: DayState, warm=None) -> None:
+        pass
+
+    def day_recorded(self, ctx: RunContext, state: DayState, x, cf, stim) -> None:
+        pass
+
+    def saved_state(self, ctx: RunContext, day: int) -> DayState:
+        raise InputError(f"no state of day {day} kept for the postgrowth experiments")
+
+    def postgrowth_day(self, ctx: RunContext, res) -> None:
+        pass
+
+    def finish(self, ctx: RunContext, t_start: float, status: str, failure) -> dict:
+        return _finish(ctx, ctx.cfg, t_start, status, failure, None)
+
+    def interrupted(self, ctx: RunContext, t_start: float) -> None:
+        pass
+
+
+class RunFolder(Sink):
+    """The run folder of `cgfem run`: tables after every day, VTU, checkpoints, run.json, figures."""
+
+    def __init__(self, run_dir, resume: bool = False):
+        self.run_dir, self.resume = Path(run_dir), resume
+
+    def open(self, ctx: RunContext):
+        self.ctx = ctx
+        if not self.resume:
+            return None
+        from cgfem.io.vtu import read_pvd
         from cgfem.protocol.recovery import find_resume_point
 
-        rp = find_resume_point(run_dir, sp.model.nel, sp.model.ndof, cfg.mesh.n_thickness,
+        run_dir, progress, sp, n_days = self.run_dir, ctx.progress, ctx.sp, ctx.cfg.protocol.growth.days
+        rp = find_resume_point(run_dir, sp.model.nel, sp.model.ndof, ctx.cfg.mesh.n_thickness,
                                DAILY_COLUMNS, PROFILE_COLUMNS, progress.log)
         path, state = rp.path, rp.state
         if state.day > n_days:
@@ -264,13 +323,78 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
         ctx.daily, ctx.profiles = rp.daily, rp.profiles
         ctx.vtu_entries = [e for e in read_pvd(run_dir / "vtu" / "specimen.pvd") if e[0] < state.day]
         progress.log(f"resuming from {path.name} (day {state.day})")
+        return state, rp.warm, rp.warm_base
+
+    def day_state(self, ctx, state, warm=None):
+        save_checkpoint(self.run_dir, state, ctx.cfg, warm=warm)
+
+    def day_recorded(self, ctx, state, x, cf, stim):
+        write_tables(ctx)
+        write_day_vtu(ctx, state, x, cf, stim)
+
+    def saved_state(self, ctx, day):
+        path = checkpoint_path(self.run_dir, day)
+        if not path.exists():
+            raise InputError(f"{path}: no checkpoint for day {day}")
+        return load_checkpoint(path, ctx.sp.model.nel, ctx.sp.model.ndof)
+
+    def postgrowth_day(self, ctx, res):
+        from cgfem.protocol.postgrowth_tables import write_day_tables, write_released_vtu
+
+        write_day_tables(self.run_dir, res)
+        if ctx.cfg.output.vtu:
+            write_released_vtu(self.run_dir, ctx.sp, res)
+
+    def finish(self, ctx, t_start, status, failure):
+        from cgfem.io.provenance import write_run_json
+
+        if ctx.cfg.output.figures and ctx.daily:
+            t0 = time.perf_counter()
+            draw_figures(self.run_dir, ctx.progress.log)
+            ctx.timers.io += time.perf_counter() - t0
+        return _finish(ctx, ctx.cfg, t_start, status, failure, write_run_json)
+
+    def interrupted(self, ctx, t_start):
+        from cgfem.io.provenance import write_run_json
+
+        _finish(ctx, ctx.cfg, t_start, "interrupted", None, write_run_json)
+
+
+def _keep(ctx: RunContext, state: DayState) -> None:
+    """Keep the state of a postgrowth day (a copy, as its checkpoint gives it back)."""
+    if state.day in ctx.keep_days:
+        ctx.kept[state.day] = snapshot(state)
+
+
+def _postgrowth_state(ctx: RunContext, sink: Sink, day: int) -> DayState:
+    state = ctx.kept.get(day)
+    return state if state is not None else sink.saved_state(ctx, day)
+
+
+def run_protocol(cfg, sink: Sink | None = None, quiet: bool = True,
+                 postgrowth: bool = True) -> RunOutcome:
+    """The whole protocol of `cfg` (see the module doc). A numerical failure during the days or
+    the postgrowth experiments ends the run and is returned as `failure` (the rows of the finished
+    days stay in `ctx`); one before the first day (prestretch, precompression) is raised."""
+    t_start = time.perf_counter()
+    sink = Sink() if sink is None else sink
+    n_days = cfg.protocol.growth.days
+    set_threads(cfg.solver.threads)
+    progress = Progress(quiet, n_days)
+    sp = build_specimen(cfg)
+    ctx = RunContext(cfg, sink.run_dir, sp, Densities.from_config(cfg), progress)
+    ctx._warm_base = None
+    if postgrowth:
+        ctx.keep_days = set(cfg.postgrowth.days)
+    start = sink.open(ctx)
+    if start is not None:
+        state, warm, ctx._warm_base = start
     else:
         state = start_state(ctx)
-        save_checkpoint(run_dir, state, cfg)
+        sink.day_state(ctx, state)
+        warm = None
+    _keep(ctx, state)
     status, failure = "done", None
-    warm = None
-    if resume:
-        warm, ctx._warm_base = rp.warm, rp.warm_base
     try:
         while state.day <= n_days:
             set_material_day(sp, cfg, state.day)
@@ -280,8 +404,7 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
             ctx.timers.permeation += time.perf_counter() - t0
             ctx.steps.append({**st.__dict__, "day": state.day})
             cf, stim = record_day(ctx, state, x_perm, st, time.perf_counter() - t_day)
-            write_tables(ctx)
-            write_day_vtu(ctx, state, x_perm, cf, stim)
+            sink.day_recorded(ctx, state, x_perm, cf, stim)
             row = ctx.daily[-1]
             progress.log(f"day {state.day}: pressure drop {row['pressure_drop_MPa']:.4f} MPa, "
                          f"supply stress {row['supply_stress_zz_MPa']:.4f} MPa, stimulated "
@@ -290,7 +413,8 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
                 break
             warm, ctx._warm_base = x_perm, state.x
             state = grow_and_reequilibrate(ctx, state, stim)
-            save_checkpoint(run_dir, state, cfg, warm=(warm, ctx._warm_base))
+            _keep(ctx, state)
+            sink.day_state(ctx, state, warm=(warm, ctx._warm_base))
             progress.day_times.append(time.perf_counter() - t_day)
     except NumericalError as exc:
         status, failure = "numerical_failure", exc
@@ -300,28 +424,22 @@ def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
     except MemoryError as exc:
         status, failure = "out_of_memory", OutOfMemoryError.from_memory_error(exc, day=state.day)
     except KeyboardInterrupt:
-        status = "interrupted"
-        _finish(ctx, cfg, t_start, status, None, write_run_json)
+        sink.interrupted(ctx, t_start)
         raise
     if status == "done" and postgrowth and cfg.postgrowth.days:
-        from cgfem.protocol.postgrowth import run_postgrowth_days
+        from cgfem.protocol.postgrowth import postgrowth_days
 
         t0 = time.perf_counter()
         try:
-            run_postgrowth_days(cfg, run_dir, cfg.postgrowth.days, sp=sp, progress=progress)
+            postgrowth_days(cfg, sp, cfg.postgrowth.days, lambda d: _postgrowth_state(ctx, sink, d),
+                            progress, ctx.postgrowth, lambda res: sink.postgrowth_day(ctx, res))
         except NumericalError as exc:
             status, failure = "numerical_failure", exc
         except MemoryError as exc:
             status, failure = "out_of_memory", OutOfMemoryError.from_memory_error(exc)
         ctx.timers.postgrowth += time.perf_counter() - t0
-    if cfg.output.figures and ctx.daily:
-        t0 = time.perf_counter()
-        draw_figures(run_dir, progress.log)
-        ctx.timers.io += time.perf_counter() - t0
-    info = _finish(ctx, cfg, t_start, status, failure, write_run_json)
-    if failure is not None:
-        raise failure
-    return info
+    info = sink.finish(ctx, t_start, status, failure)
+    return RunOutcome(status, failure, ctx, info)
 
 
 def draw_figures(run_dir, log=None) -> None:
@@ -354,8 +472,9 @@ def _finish(ctx, cfg, t_start, status, failure, write_run_json):
                     for k, d in dms.items()},
         "steps": ctx.steps,
     }
-    write_run_json(ctx.run_dir / "run.json", cfg, info)
-    ctx.progress.log(f"{status}: wall {info['wall_s']:.1f} s -> {ctx.run_dir}")
+    if write_run_json is not None:
+        write_run_json(ctx.run_dir / "run.json", cfg, info)
+        ctx.progress.log(f"{status}: wall {info['wall_s']:.1f} s -> {ctx.run_dir}")
     return info
 
 
