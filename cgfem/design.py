@@ -5,8 +5,10 @@
   the paper used 14 % from "preliminary FEA".
 * `max_velocity`: the largest permeation velocity with a steady state on every day.
 
-Each trial is a complete run (precompression, every growth day, no postgrowth, no VTU) in its own
-folder under the design folder, so a search can be inspected afterwards.
+Each trial is a complete evaluation in memory (`cgfem.evaluate`: precompression, every growth
+day, no postgrowth); no trial writes a file. The trial table (`trials_table`, which `cgfem design`
+writes as design_<search>.csv beside config.resolved.yaml) holds each trial's value, verdict,
+days completed, largest supply stress and pressure drop, reason and wall time.
 """
 
 from __future__ import annotations
@@ -15,7 +17,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from cgfem.errors import NumericalError
 
 
 @dataclass
@@ -46,24 +47,15 @@ def _trial_config(cfg, updates: dict):
     return load_config_dict(d)
 
 
-def _run_trial(cfg, out: Path, updates: dict, iteration: int, value: float, feasible_fn,
-               quiet: bool) -> Trial:
-    import pandas as pd
-
-    from cgfem.protocol.runner import run_experiment
+def _run_trial(cfg, updates: dict, iteration: int, value: float, feasible_fn) -> Trial:
+    from cgfem.evaluation import evaluate
 
     tcfg = _trial_config(cfg, updates)
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    reason = ""
-    try:
-        run_experiment(tcfg, out, quiet=True, postgrowth=False)
-        ran = True
-    except NumericalError as exc:
-        ran, reason = False, str(exc)
-    daily_path = out / "tables" / "daily.csv"
-    daily = pd.read_csv(daily_path) if daily_path.exists() else pd.DataFrame(
-        columns=["day", "supply_stress_zz_MPa", "pressure_drop_MPa"])
+    r = evaluate(tcfg, postgrowth=False)
+    ran = r.error is None
+    reason = "" if ran else str(r.error)
+    daily = r.tables["daily"]
     ok, why = feasible_fn(ran, daily, tcfg)
     return Trial(iteration, value, ok, len(daily),
                  float(daily["supply_stress_zz_MPa"].max()) if len(daily) else float("nan"),
@@ -71,18 +63,18 @@ def _run_trial(cfg, out: Path, updates: dict, iteration: int, value: float, feas
                  reason or why, time.perf_counter() - t0)
 
 
-def bisect(cfg, out_dir: Path, key: str, lo: float, hi: float, tol: float, feasible_fn,
+def bisect(cfg, out_dir: Path | None, key: str, lo: float, hi: float, tol: float, feasible_fn,
            to_value, max_iter: int = 30, report=None, side=None) -> list[Trial]:
     """Bisection on a scalar x in [lo, hi] for the switch of a monotone predicate.
 
     `to_value(x)` maps the search variable to the config value of `key`; `side(trial)` is the
-    predicate the bisection branches on (default: the trial's feasibility)."""
+    predicate the bisection branches on (default: the trial's feasibility). `out_dir` is not
+    written (trials run in memory); it is kept in the signature for callers."""
     trials: list[Trial] = []
     side = side or (lambda t: t.feasible)
 
     def run(x):
-        t = _run_trial(cfg, out_dir / f"trial_{len(trials):02d}", {key: to_value(x)},
-                       len(trials), x, feasible_fn, True)
+        t = _run_trial(cfg, {key: to_value(x)}, len(trials), x, feasible_fn)
         trials.append(t)
         if report:
             report(t)

@@ -53,10 +53,12 @@ class Evaluation:
 
     def write_tables(self, folder) -> list[Path]:
         """folder/<table>.csv of every table with rows, as a run folder's tables/ holds them (10
-        significant digits, each file written atomically). Returns the paths written."""
+        significant digits, each file written atomically; `folder` is created, also when no table
+        has rows). Returns the paths written."""
         from cgfem.io.atomic import atomic_path
 
         folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
         written = []
         for name in TABLES:
             df = self.tables[name]

@@ -27,11 +27,14 @@ from cgfem_cli.main import _handle_errors
 @click.option("--samples", type=click.IntRange(min=1), default=None, metavar="N",
               help="Replace the study's samples (e.g. a quick pilot of a large Monte Carlo).")
 @click.option("--dry-run", is_flag=True, help="Validate and list the cases; write nothing.")
+@click.option("--keep-cases", is_flag=True, help="Keep every case as a full run folder (checkpoints, "
+              "run.json: cgfem postgrow works on it) instead of its tables only.")
 @_handle_errors
-def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_run, where):
+def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_run, keep_cases, where):
     """Run a parameter study or Monte Carlo of STUDY_FILE.
 
-    Every case is a normal run folder OUT/cases/case_NNNN/ (cgfem postgrow / plot work on it);
+    Every case is evaluated in memory; OUT/cases/case_NNNN/ keeps its case.json (status, reason),
+    config.resolved.yaml and tables/ (with --keep-cases: a full run folder as cgfem run writes it);
     OUT/study.csv has one row per finished case: the varied values, status, reason and every outcome
     (day<d>.daily.*, day<d>.slices.<S|M|D|total>.*, day<d>.release.*).
     """
@@ -56,7 +59,7 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
 
     where["run_dir"] = out_dir
     try:
-        res = run_study(st, out_dir, workers=workers, scheduler=scheduler, resume=resume,
+        res = run_study(st, out_dir, workers=workers, scheduler=scheduler, resume=resume, keep_cases=keep_cases,
                         log=lambda m: click.echo(m, err=True))
     except KeyboardInterrupt:
         from cgfem_cli.main import _fail

@@ -1,9 +1,21 @@
 """Run every case of a study on Dask; gather ``study.csv``.
 
-Each case is a normal run folder ``DIR/cases/case_NNNN/`` (its own ``config.resolved.yaml``,
-tables, checkpoints, ``run.json``), written only by the worker that runs it, plus ``case.json``
-(status, reason, wall time) once it is finished: a folder with ``case.json`` is a finished case and
-``--resume`` skips it; a folder without one is run again from scratch.
+A worker evaluates its case in memory (``cgfem.evaluate``) and writes the case folder
+``DIR/cases/case_NNNN/``: ``config.resolved.yaml`` (before the run), ``tables/*.csv`` (the tables a
+run folder would hold, 10 significant digits) and ``case.json`` (status, reason, wall time) once
+it is finished, plus ``error.txt`` (a traceback) if the case hit a bug. That is all by default: no
+checkpoints, VTU or run.json (their content for a study is the status and reason in case.json).
+With ``keep_cases`` (``cgfem study --keep-cases``) each case is a full run folder as ``cgfem run``
+writes it (checkpoints, run.json; ``cgfem postgrow`` works on it) plus ``case.json``. A folder
+with ``case.json`` is a finished case and ``--resume`` skips it; a folder without one is run again
+from scratch.
+
+The worker returns the case's row of study.csv (status, reason, wall time and every outcome of
+``cgfem.study.outcomes``, built from the tables in memory). The parent keeps the rows as cases
+finish (those of cases finished in an earlier run are read once from their folders on
+``--resume``) and rewrites study.csv atomically from them: at the end, on Ctrl-C, and while the
+study runs at most every ``CSV_EVERY_S`` seconds (and never spending more than about 1/20 of the
+time writing), so the cost per case does not grow with the number of cases.
 
 Workers: a ``distributed.LocalCluster`` of ``workers`` processes with one thread each (every case
 has ``solver.threads = 1``), or an existing cluster at ``scheduler``. Before the workers start,
@@ -19,7 +31,6 @@ import json
 import os
 import shutil
 import sys
-import tempfile
 import time
 import traceback
 from dataclasses import dataclass
@@ -33,6 +44,7 @@ STUDY_RESOLVED = "study.resolved.yaml"
 STUDY_CSV = "study.csv"
 CASES = "cases"
 CASE_JSON = "case.json"
+CSV_EVERY_S = 30.0         # study.csv rewritten at most this often while cases run
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
@@ -49,37 +61,57 @@ class StudyRun:
 
 
 # ----------------------------------------------------------------------------------------- a case
-def run_case(case_dir: str, config_yaml: str) -> dict:
-    """Run one case into `case_dir` (a worker task). Never raises for a numerical or input problem:
-    returns {status, reason, wall_s} and writes it to case_dir/case.json."""
+def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
+    """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
+    raises for a numerical or input problem: returns {status, reason, wall_s, outcomes} and writes
+    case_dir/case.json ({status, reason, wall_s})."""
     t0 = time.perf_counter()
     case_dir = Path(case_dir)
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
     (case_dir / "config.resolved.yaml").write_text(config_yaml, encoding="utf-8")
-    status, reason = "done", ""
+    status, reason, tables = "done", "", None
     try:
         from cgfem.config import load_config
-        from cgfem.errors import CgfemError, NumericalError
-        from cgfem.protocol.runner import run_experiment
+        from cgfem.errors import CgfemError
+        from cgfem.evaluation import evaluate, evaluate_run_folder
 
         cfg = load_config(case_dir / "config.resolved.yaml")
         try:
-            run_experiment(cfg, case_dir, quiet=True)
-        except NumericalError as exc:
-            reason = " ".join(str(exc).split())
-            status = "no_steady_state" if "no steady state" in reason else "failed"
+            if keep:
+                r = evaluate_run_folder(cfg, case_dir)
+            else:
+                r = evaluate(cfg)
+                r.write_tables(case_dir / "tables")
+            status, reason, tables = r.status, r.reason, r.tables
         except CgfemError as exc:
             status, reason = "failed", " ".join(str(exc).split())
     except Exception as exc:  # a bug in one case must not stop the study: keep its traceback
         status, reason = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         (case_dir / "error.txt").write_text(traceback.format_exc(), encoding="utf-8")
+        tables = _keep_partial(exc, case_dir, keep)
+    from cgfem.study.outcomes import outcomes_from_tables
+
     info = {"status": status, "reason": reason, "wall_s": round(time.perf_counter() - t0, 3)}
     tmp = case_dir / (CASE_JSON + ".tmp")
     tmp.write_text(json.dumps(info), encoding="utf-8")
     tmp.replace(case_dir / CASE_JSON)
-    return info
+    return {**info, "outcomes": outcomes_from_tables(tables) if tables else {}}
+
+
+def _keep_partial(exc: BaseException, case_dir: Path, keep: bool):
+    """The tables of the days a case finished before a bug stopped it (written, unless the run
+    folder already holds them)."""
+    tables = getattr(exc, "partial_tables", None)
+    if tables is not None and not keep:
+        from cgfem.evaluation import Evaluation
+
+        try:
+            Evaluation("failed", "", tables).write_tables(case_dir / "tables")
+        except OSError:
+            pass
+    return tables
 
 
 def _finished(case_dir: Path) -> dict | None:
@@ -90,12 +122,13 @@ def _finished(case_dir: Path) -> dict | None:
 
 
 def warm_up(base_cfg_data: dict) -> None:
-    """One tiny run of the study's model so numba's cache holds every kernel before workers start."""
+    """One tiny evaluation of the study's model so numba's cache holds every kernel before workers
+    start (in memory: nothing written but numba's cache)."""
     import copy
 
     from cgfem.config import load_config_dict
     from cgfem.errors import CgfemError
-    from cgfem.protocol.runner import run_experiment
+    from cgfem.evaluation import evaluate
 
     d = copy.deepcopy(base_cfg_data)
     d["name"] = "warmup"
@@ -107,40 +140,43 @@ def warm_up(base_cfg_data: dict) -> None:
     d["postgrowth"]["days"] = [0, 1]
     d["output"] = {"vtu": False, "figures": False}
     d["solver"]["threads"] = 1
-    with tempfile.TemporaryDirectory(prefix="cgfem-warmup-") as tmp:
-        try:
-            run_experiment(load_config_dict(d), Path(tmp), quiet=True)
-        except CgfemError:
-            pass                           # a warm-up only compiles; its numbers do not matter
+    try:
+        evaluate(load_config_dict(d))      # its verdict does not matter: a warm-up only compiles
+    except CgfemError:
+        pass
 
 
 # ----------------------------------------------------------------------------------------- the table
-def _study_rows(study, out_dir: Path) -> list[dict]:
+def case_row(case, info: dict, outcomes: dict) -> dict:
+    """One row of study.csv: the case, its varied values, status, reason, wall time, outcomes."""
+    return {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
+            "wall_s": info["wall_s"], **outcomes}
+
+
+def _folder_row(case, out_dir: Path) -> dict | None:
+    """The row of a case finished in an earlier run (None: not finished), from its folder."""
     from cgfem.study.outcomes import case_outcomes
 
-    rows = []
-    for case in study.cases:
-        case_dir = out_dir / CASES / case.name
-        info = _finished(case_dir)
-        if info is None:
-            continue
-        row = {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-               "wall_s": info["wall_s"]}
-        row.update(case_outcomes(case_dir))
-        rows.append(row)
-    return rows
+    case_dir = out_dir / CASES / case.name
+    info = _finished(case_dir)
+    return None if info is None else case_row(case, info, case_outcomes(case_dir))
 
 
-def write_study_csv(study, out_dir: Path) -> Path:
-    """DIR/study.csv from the finished case folders, rows in case order (atomic rewrite)."""
+def write_study_csv(study, out_dir: Path, rows: dict | None = None) -> Path:
+    """DIR/study.csv, rows in case order (atomic rewrite): from `rows` (case name -> row of
+    `case_row`) or, without them, read from the finished case folders."""
     import pandas as pd
 
     from cgfem.study.outcomes import order_outcome_columns, split_outcome
 
-    rows = _study_rows(study, out_dir)
+    if rows is None:
+        found = [_folder_row(case, out_dir) for case in study.cases]
+        ordered = [r for r in found if r is not None]
+    else:
+        ordered = [rows[case.name] for case in study.cases if case.name in rows]
     fixed = ["case", *study.columns, "status", "reason", "wall_s"]
-    outcome = order_outcome_columns([k for r in rows for k in r if split_outcome(k) and k not in fixed])
-    df = pd.DataFrame(rows, columns=fixed + outcome)
+    outcome = order_outcome_columns([k for r in ordered for k in r if split_outcome(k) and k not in fixed])
+    df = pd.DataFrame(ordered, columns=fixed + outcome)
     path = out_dir / STUDY_CSV
     tmp = path.with_name(path.name + ".tmp")
     df.to_csv(tmp, index=False, float_format="%.10g")
@@ -171,8 +207,9 @@ def prepare_study_dir(study, out_dir: Path, resume: bool) -> list:
 
 
 def run_study(study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, log=None, warm: bool = True) -> StudyRun:
-    """Run the cases of `study` (see the module doc); Ctrl-C keeps every finished case."""
+              resume: bool = False, log=None, warm: bool = True, keep_cases: bool = False) -> StudyRun:
+    """Run the cases of `study` (see the module doc); Ctrl-C keeps every finished case.
+    `keep_cases`: every case a full run folder (checkpoints, run.json) instead of its tables."""
 
     out_dir = Path(out_dir)
     todo = prepare_study_dir(study, out_dir, resume)
@@ -182,13 +219,20 @@ def run_study(study, out_dir: Path, workers: int | None = None, scheduler: str |
     from cgfem.io.lock import FolderLock
 
     with FolderLock(out_dir, "study folder"):      # a second study process on it: one line, exit 2
-        return _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm)
+        return _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm, keep_cases)
 
 
-def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm) -> StudyRun:
+def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm, keep_cases=False) -> StudyRun:
     (out_dir / STUDY_RESOLVED).write_text(study.resolved_yaml(), encoding="utf-8")
     (out_dir / CASES).mkdir(exist_ok=True)
     skipped = len(study.cases) - len(todo)
+    pending = {c.name for c in todo}
+    rows = {}                                      # case name -> study.csv row, as cases finish
+    for case in study.cases:                       # finished in an earlier run: read once
+        if case.name not in pending:
+            row = _folder_row(case, out_dir)
+            if row is not None:
+                rows[case.name] = row
     t0 = time.perf_counter()
     if skipped:
         log(f"resume: {skipped} of {len(study.cases)} cases already finished")
@@ -201,16 +245,14 @@ def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm) -> StudyR
         try:
             if scheduler is not None and warm:
                 client.submit(warm_up, study.base_data, pure=False).result()
-            _run_all(client, study, todo, out_dir, log, n_workers)
+            _run_all(client, study, todo, out_dir, log, n_workers, rows, keep_cases)
         finally:
-            write_study_csv(study, out_dir)
+            write_study_csv(study, out_dir, rows)
             _stop(client, cluster)
-    write_study_csv(study, out_dir)
+    write_study_csv(study, out_dir, rows)
     counts = {"done": 0, "no_steady_state": 0, "failed": 0}
-    for c in study.cases:
-        info = _finished(out_dir / CASES / c.name)
-        if info:
-            counts[info["status"]] = counts.get(info["status"], 0) + 1
+    for row in rows.values():
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
     return StudyRun(out_dir, len(study.cases), counts["done"], counts["no_steady_state"], counts["failed"],
                     skipped, time.perf_counter() - t0, n_workers)
 
@@ -255,7 +297,8 @@ def _stop(client, cluster) -> None:
             cluster.close(timeout=10)
 
 
-def _run_all(client, study, todo, out_dir: Path, log, n_workers: int) -> None:
+def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: dict,
+             keep_cases: bool = False) -> None:
     from distributed import as_completed
 
     from cgfem.config import dump_config
@@ -264,20 +307,25 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int) -> None:
     futures = {}
     for case in todo:
         fut = client.submit(run_case, str((out_dir / CASES / case.name).resolve()), dump_config(case.cfg),
-                            key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
+                            keep_cases, key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
         futures[fut] = case
     n = len(todo)
     finished = done = bad = 0
+    last_write, write_cost = time.perf_counter(), 0.0
     try:
         for fut in as_completed(futures):
             case = futures[fut]
             try:
                 info = fut.result()
             except Exception as exc:  # the worker died (memory, killed): the case is a failed row
+                from cgfem.study.outcomes import case_outcomes
+
                 info = {"status": "failed", "reason": f"worker lost: {type(exc).__name__}: {exc}", "wall_s": 0.0}
                 case_dir = out_dir / CASES / case.name
                 case_dir.mkdir(parents=True, exist_ok=True)
                 (case_dir / CASE_JSON).write_text(json.dumps(info), encoding="utf-8")
+                info["outcomes"] = case_outcomes(case_dir)     # what the lost worker had written
+            rows[case.name] = case_row(case, info, info.get("outcomes", {}))
             finished += 1
             done += info["status"] == "done"
             bad += info["status"] != "done"
@@ -286,8 +334,11 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int) -> None:
             note = "" if info["status"] == "done" else f" ({info['status']}: {info['reason'][:120]})"
             log(f"[{elapsed:7.1f} s] {case.name} {info['status']} in {info['wall_s']:.1f} s{note} | "
                 f"{finished}/{n}: {done} done, {bad} failed | ETA {eta:.0f} s")
-            if finished % max(1, n_workers) == 0:
-                write_study_csv(study, out_dir)
+            now = time.perf_counter()
+            if finished < n and now - last_write >= max(CSV_EVERY_S, 20.0 * write_cost):
+                write_study_csv(study, out_dir, rows)
+                last_write = time.perf_counter()
+                write_cost = last_write - now
     except KeyboardInterrupt:
         client.cancel(list(futures))
         raise

@@ -4,6 +4,11 @@ Column names: ``day<d>.daily.<column>`` (every column of ``tables/daily.csv`` bu
 Newton count and the wall time), ``day<d>.slices.<S|M|D|total>.<column>`` (every column of
 ``tables/slices.csv``) and ``day<d>.release.<column>`` (every column of ``tables/release.csv``
 but the wall time). Units are those of the run tables (in the column names).
+
+Two sources give the same row: `outcomes_from_tables` from an evaluation's tables in memory (what a
+study worker returns) and `case_outcomes` from a case folder's CSV files (a case finished in an
+earlier run of the study, on --resume). The first keeps full precision, the second the files' 10
+significant digits; study.csv is written with 10 significant digits, so it is the same from both.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ import csv
 import math
 from pathlib import Path
 
-__all__ = ["GROUP_ORDER", "case_outcomes", "order_outcome_columns", "split_outcome"]
+__all__ = ["GROUP_ORDER", "case_outcomes", "order_outcome_columns", "outcomes_from_tables", "split_outcome"]
 
 DAILY_SKIP = {"day", "newton_iterations", "wall_s"}
 SLICES_SKIP = {"day", "slice"}
@@ -56,6 +61,47 @@ def case_outcomes(run_dir: Path) -> dict[str, float]:
             if k not in RELEASE_SKIP and v != "":
                 out[f"day{d}.release.{k}"] = _num(v)
     return out
+
+
+def _value(v):
+    """A table value as the CSV round trip gives it: numbers as float (NaN for a missing one)."""
+    if isinstance(v, bool) or v is None:
+        return v
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return v
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and v != v)
+
+
+def outcomes_from_tables(tables: dict) -> dict[str, float]:
+    """Every outcome of one case from its tables in memory (`cgfem.evaluate`'s `r.tables`): the
+    same columns in the same order as `case_outcomes` of the case folder (a missing slices or
+    release value is left out, as an empty CSV field is)."""
+    out: dict[str, float] = {}
+    for r in _records(tables.get("daily")):
+        d = int(r["day"])
+        for k, v in r.items():
+            if k not in DAILY_SKIP:
+                out[f"day{d}.daily.{k}"] = _value(v)
+    for r in _records(tables.get("slices")):
+        d = int(r["day"])
+        for k, v in r.items():
+            if k not in SLICES_SKIP and not _missing(v):
+                out[f"day{d}.slices.{r['slice']}.{k}"] = _value(v)
+    for r in _records(tables.get("release")):
+        d = int(r["day"])
+        for k, v in r.items():
+            if k not in RELEASE_SKIP and not _missing(v):
+                out[f"day{d}.release.{k}"] = _value(v)
+    return out
+
+
+def _records(df) -> list[dict]:
+    return [] if df is None or len(df) == 0 else df.to_dict("records")
 
 
 def split_outcome(column: str) -> tuple[int, str] | None:
