@@ -1,4 +1,5 @@
-"""`cgfem design`: bisection over full runs brackets the switch between feasible and infeasible."""
+"""`cgfem design`: bisection over full runs (evaluated in memory) brackets the switch between feasible and
+infeasible."""
 
 import pandas as pd
 from click.testing import CliRunner
@@ -20,6 +21,7 @@ def test_min_precompression_brackets_platen_contact(tmp_path):
     assert best - max(lost) <= 0.01 + 1e-12            # ... bracketed to the tolerance
     for t in trials:                                   # feasible = compressive platen stress every day
         assert t.feasible == (t.days_completed == 2 and t.max_supply_stress_zz_MPa < 0)
+    assert list(tmp_path.iterdir()) == []              # trials run in memory: no trial folder
 
 
 def test_max_velocity_cli_writes_the_table(tmp_path):
@@ -35,6 +37,8 @@ def test_max_velocity_cli_writes_the_table(tmp_path):
     ok, bad = table[table.feasible], table[~table.feasible]
     assert len(ok) and len(bad) and ok.velocity_um_per_s.max() < bad.velocity_um_per_s.min()
     assert "result: velocity_um_per_s =" in res.output
+    assert sorted(p.name for p in out.iterdir() if p.name != ".cgfem.lock") == \
+        ["config.resolved.yaml", "design_max_velocity.csv"]
 
 
 def test_fast_design_takes_the_same_decisions_as_the_quarter_disk(tmp_path):

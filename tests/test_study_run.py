@@ -1,5 +1,6 @@
-"""cgfem study end to end on tiny axisymmetric specimens: a case is a normal run, 1 and 2 Dask workers give
-the same study.csv, --resume skips finished cases, a case without a steady state is a row."""
+"""cgfem study end to end on tiny axisymmetric specimens: a case holds the tables of a normal run (with
+--keep-cases it is one), 1 and 2 Dask workers give the same study.csv, the rows the workers return give the
+study.csv the case folders give, --resume skips finished cases, a case without a steady state is a row."""
 
 from pathlib import Path
 
@@ -8,7 +9,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from cgfem.study.execute import run_study
+from cgfem.study.execute import run_study, write_study_csv
 from cgfem.study.spec import load_study
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -43,9 +44,11 @@ def test_one_case_study_equals_cgfem_run(tmp_path):
 
     path = _study(tmp_path, "one", [{"key": "material.pg.alpha1_MPa", "values": [0.05]}],
                   extra={"protocol.permeation.velocity_um_per_s": 0.3})
-    res = CliRunner().invoke(cli, ["study", str(path), "--out", str(tmp_path / "one"), "--workers", "1"])
+    res = CliRunner().invoke(cli, ["study", str(path), "--out", str(tmp_path / "one"), "--workers", "1",
+                                   "--keep-cases"])
     assert res.exit_code == 0, res.output
     case = tmp_path / "one" / "cases" / "case_0000"
+    assert {"case.json", "config.resolved.yaml", "tables", "checkpoints", "run.json"} <= {p.name for p in case.iterdir()}
     run = CliRunner().invoke(cli, ["run", str(case / "config.resolved.yaml"), "--out", str(tmp_path / "run"), "-q"])
     assert run.exit_code == 0, run.output
     _tables_equal(case, tmp_path / "run")
@@ -55,9 +58,40 @@ def test_one_case_study_equals_cgfem_run(tmp_path):
     assert row["status"] == "done" and row["material.pg.alpha1_MPa"] == 0.05
     assert row["day1.slices.D.gag_per_wwi"] == d["gag_per_wwi"]
     assert row["day1.release.edge_lift_um"] == pd.read_csv(case / "tables" / "release.csv").iloc[0]["edge_lift_um"]
-    # the case folder works with the run tools
+    # the case folder (--keep-cases) works with the run tools
     again = CliRunner().invoke(cli, ["postgrow", str(case), "--day", "1"])
     assert again.exit_code == 0, again.output
+
+
+def test_a_case_folder_holds_its_tables_only_by_default(tmp_path):
+    """Without --keep-cases a case is evaluated in memory: its folder holds exactly case.json,
+    config.resolved.yaml and tables/, the tables are those of `cgfem run` on the case's config, and
+    study.csv built from the rows the workers returned equals the one built from the case folders."""
+    from cgfem_cli.main import cli
+
+    path = _study(tmp_path, "tabs", [{"key": "protocol.permeation.velocity_um_per_s", "values": [0.3, 5.0]}])
+    out = tmp_path / "tabs"
+    res = CliRunner().invoke(cli, ["study", str(path), "--out", str(out), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    for name in ("case_0000", "case_0001"):
+        case = out / "cases" / name
+        assert sorted(p.name for p in case.iterdir()) == ["case.json", "config.resolved.yaml", "tables"]
+    case = out / "cases" / "case_0000"
+    assert sorted(p.name for p in (case / "tables").iterdir()) == \
+        ["cc.csv", "daily.csv", "profiles.csv", "release.csv", "slices.csv"]
+    assert list((out / "cases" / "case_0001" / "tables").iterdir()) == []   # no steady state on day 0
+    run = CliRunner().invoke(cli, ["run", str(case / "config.resolved.yaml"), "--out", str(tmp_path / "run"), "-q"])
+    assert run.exit_code == 0, run.output
+    _tables_equal(case, tmp_path / "run")
+    # the rows kept in memory give the table the folders give (the old way: every folder read back)
+    from_memory = (out / "study.csv").read_text()
+    write_study_csv(load_study(path), out)
+    assert (out / "study.csv").read_text() == from_memory
+    t = pd.read_csv(out / "study.csv")
+    assert list(t["status"]) == ["done", "no_steady_state"]
+    # no checkpoints: postgrow says so
+    again = CliRunner().invoke(cli, ["postgrow", str(case), "--day", "1"])
+    assert again.exit_code == 2 and "no checkpoint for day 1" in again.output
 
 
 def test_one_and_two_workers_give_the_same_table_and_resume(tmp_path):
@@ -76,6 +110,10 @@ def test_one_and_two_workers_give_the_same_table_and_resume(tmp_path):
     assert list(t1["status"]) == ["done", "done", "no_steady_state", "no_steady_state"]
     assert t1["reason"].iloc[2].startswith("day 0: permeation: no steady state exists at 5 um/s")
     assert t1["day1.slices.total.gag_per_wwi"].notna().sum() == 2
+    # the study.csv of the rows the workers returned is the one read back from the case folders
+    text = (tmp_path / "w2" / "study.csv").read_text()
+    write_study_csv(st, tmp_path / "w2")
+    assert (tmp_path / "w2" / "study.csv").read_text() == text
     # --resume: only the unfinished case runs again; the table is the same
     (tmp_path / "w1" / "cases" / "case_0001" / "case.json").unlink()
     log = []
