@@ -248,15 +248,6 @@ def _reequilibrate_gradually(ctx, state, sg_new):
     return x, StepStats("re-equilibration", True, len(cres.steps), cres.newton_iterations)
 
 
-def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
-                   postgrowth: bool = True) -> dict:
-    """Run the protocol of `cfg` into `run_dir` (which the caller prepared); returns run info."""
-    out = run_protocol(cfg, RunFolder(run_dir, resume), quiet=quiet, postgrowth=postgrowth)
-    if out.failure is not None:
-        raise out.failure
-    return out.info
-
-
 @dataclass
 class RunOutcome:
     status: str            # run.json's words: done | numerical_failure | out_of_memory
@@ -440,6 +431,15 @@ def run_protocol(cfg, sink: Sink | None = None, quiet: bool = True,
         ctx.timers.postgrowth += time.perf_counter() - t0
     info = sink.finish(ctx, t_start, status, failure)
     return RunOutcome(status, failure, ctx, info)
+
+
+def run_experiment(cfg, run_dir, resume: bool = False, quiet: bool = False,
+                   postgrowth: bool = True) -> dict:
+    """Run the protocol of `cfg` into `run_dir` (which the caller prepared); returns run info."""
+    out = run_protocol(cfg, RunFolder(run_dir, resume), quiet=quiet, postgrowth=postgrowth)
+    if out.failure is not None:
+        raise out.failure
+    return out.info
 
 
 def draw_figures(run_dir, log=None) -> None:
