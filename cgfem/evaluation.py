@@ -91,8 +91,8 @@ def evaluate_run_folder(cfg, run_dir, resume: bool = False, quiet: bool = True,
                         postgrowth: bool = True) -> Evaluation:
     """`evaluate` that also writes the run folder of `cgfem run` into `run_dir` (prepared by the
     caller: `cgfem.io.rundir.prepare_run_dir`): tables after every day, VTU, checkpoints,
-    run.json, figures. The tables of a resumed run hold the earlier days as read back from the
-    folder's CSV files."""
+    run.json, figures. With `resume`, the daily and profiles tables hold the earlier days as read
+    back from the folder's CSV files, and the postgrowth tables the days this call ran."""
     from cgfem.protocol.runner import RunFolder
 
     return _evaluate(cfg, RunFolder(run_dir, resume), quiet, postgrowth)

@@ -39,6 +39,25 @@ def _tables_equal(a: Path, b: Path):
         pd.testing.assert_frame_equal(ta[keep], tb[keep], check_exact=True, obj=name)
 
 
+def _table_from_folders(study, out: Path) -> str:
+    """study.csv as one DataFrame of the row dicts read from every finished case folder."""
+    import io
+    import json
+
+    from cgfem.study.outcomes import case_outcomes, order_outcome_columns, split_outcome
+
+    rows = []
+    for case in study.cases:
+        info = json.loads((out / "cases" / case.name / "case.json").read_text())
+        rows.append({"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
+                     "wall_s": info["wall_s"], **case_outcomes(out / "cases" / case.name)})
+    fixed = ["case", *study.columns, "status", "reason", "wall_s"]
+    outcome = order_outcome_columns([k for r in rows for k in r if split_outcome(k) and k not in fixed])
+    buf = io.StringIO()
+    pd.DataFrame(rows, columns=fixed + outcome).to_csv(buf, index=False, float_format="%.10g")
+    return buf.getvalue()
+
+
 def test_one_case_study_equals_cgfem_run(tmp_path):
     from cgfem_cli.main import cli
 
@@ -83,10 +102,11 @@ def test_a_case_folder_holds_its_tables_only_by_default(tmp_path):
     run = CliRunner().invoke(cli, ["run", str(case / "config.resolved.yaml"), "--out", str(tmp_path / "run"), "-q"])
     assert run.exit_code == 0, run.output
     _tables_equal(case, tmp_path / "run")
-    # the rows kept in memory give the table the folders give (the old way: every folder read back)
+    # the rows kept in memory give the table the folders give (read back by write_study_csv, and by
+    # one DataFrame of the row dicts, as study.csv was built before the rows were kept)
     from_memory = (out / "study.csv").read_text()
     write_study_csv(load_study(path), out)
-    assert (out / "study.csv").read_text() == from_memory
+    assert (out / "study.csv").read_text() == from_memory == _table_from_folders(load_study(path), out)
     t = pd.read_csv(out / "study.csv")
     assert list(t["status"]) == ["done", "no_steady_state"]
     # no checkpoints: postgrow says so
@@ -94,12 +114,18 @@ def test_a_case_folder_holds_its_tables_only_by_default(tmp_path):
     assert again.exit_code == 2 and "no checkpoint for day 1" in again.output
 
 
-def test_one_and_two_workers_give_the_same_table_and_resume(tmp_path):
+def test_one_and_two_workers_give_the_same_table_and_resume(tmp_path, monkeypatch):
+    import cgfem.study.outcomes as outcomes
+
     vary = [{"key": "protocol.permeation.velocity_um_per_s", "values": [0.3, 5.0]},
             {"key": "material.pg.alpha1_MPa", "distribution": "lognormal", "mean": 0.046, "cv": 0.2}]
     path = _study(tmp_path, "mc", vary, design="monte_carlo", samples=2)
     st = load_study(path)
+    read_back = []                     # case folders whose tables the parent process reads
+    real = outcomes.case_outcomes
+    monkeypatch.setattr(outcomes, "case_outcomes", lambda d: read_back.append(Path(d).name) or real(d))
     r1 = run_study(st, tmp_path / "w1", workers=1, log=lambda m: None)
+    assert read_back == []             # the rows came from the workers, not from the folders
     r2 = run_study(st, tmp_path / "w2", workers=2, log=lambda m: None, warm=False)
     t1, t2 = pd.read_csv(tmp_path / "w1" / "study.csv"), pd.read_csv(tmp_path / "w2" / "study.csv")
     assert list(t1.columns) == list(t2.columns)
@@ -114,11 +140,14 @@ def test_one_and_two_workers_give_the_same_table_and_resume(tmp_path):
     text = (tmp_path / "w2" / "study.csv").read_text()
     write_study_csv(st, tmp_path / "w2")
     assert (tmp_path / "w2" / "study.csv").read_text() == text
+    assert read_back == ["case_0000", "case_0001", "case_0002", "case_0003"]
+    read_back.clear()
     # --resume: only the unfinished case runs again; the table is the same
     (tmp_path / "w1" / "cases" / "case_0001" / "case.json").unlink()
     log = []
     r3 = run_study(st, tmp_path / "w1", workers=1, resume=True, log=log.append, warm=False)
     assert r3.skipped == 3 and any("3 of 4 cases already finished" in m for m in log)
+    assert read_back == ["case_0000", "case_0002", "case_0003"]      # each finished case read once
     t3 = pd.read_csv(tmp_path / "w1" / "study.csv")
     pd.testing.assert_frame_equal(t1[keep], t3[keep], check_exact=True)
     # a changed study refuses to resume into the old folder
@@ -156,3 +185,30 @@ def test_a_study_folder_held_by_another_process_is_refused(tmp_path):
         proc.kill()
         proc.wait()
         proc.stdout.close()
+
+
+def test_a_bug_in_a_case_is_a_failed_row_with_the_finished_days(tmp_path, monkeypatch):
+    """run_case in this process: an exception that is not a verdict (here a bug injected after day 0)
+    gives status failed with its type and text, error.txt with the traceback, and the tables and
+    outcomes of day 0, as the run folder of such a run holds them."""
+    import json
+
+    import cgfem.protocol.runner as runner
+    from cgfem.config import dump_config
+    from cgfem.study.execute import run_case
+
+    path = _study(tmp_path, "bug", [{"key": "protocol.permeation.velocity_um_per_s", "values": [0.3]}])
+    case = load_study(path).cases[0]
+
+    def broken(ctx, state, stim):
+        raise RuntimeError("injected after day 0")
+
+    monkeypatch.setattr(runner, "grow_and_reequilibrate", broken)
+    info = run_case(str(tmp_path / "case"), dump_config(case.cfg))
+    assert info["status"] == "failed" and info["reason"] == "RuntimeError: injected after day 0"
+    assert json.loads((tmp_path / "case" / "case.json").read_text())["status"] == "failed"
+    assert "injected after day 0" in (tmp_path / "case" / "error.txt").read_text()
+    daily = pd.read_csv(tmp_path / "case" / "tables" / "daily.csv")
+    assert list(daily["day"]) == [0]
+    assert info["outcomes"]["day0.daily.pressure_drop_MPa"] == pytest.approx(daily["pressure_drop_MPa"].item(), rel=1e-9)
+    assert not any(k.startswith("day1.") for k in info["outcomes"])

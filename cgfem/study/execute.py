@@ -38,7 +38,8 @@ from pathlib import Path
 
 from cgfem.errors import InputError
 
-__all__ = ["CASES", "STUDY_CSV", "STUDY_RESOLVED", "StudyRun", "run_case", "run_study", "write_study_csv"]
+__all__ = ["CASES", "STUDY_CSV", "STUDY_RESOLVED", "StudyRows", "StudyRun", "run_case", "run_study",
+           "write_study_csv"]
 
 STUDY_RESOLVED = "study.resolved.yaml"
 STUDY_CSV = "study.csv"
@@ -87,6 +88,7 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
             status, reason, tables = r.status, r.reason, r.tables
         except CgfemError as exc:
             status, reason = "failed", " ".join(str(exc).split())
+            tables = _keep_partial(exc, case_dir, keep)
     except Exception as exc:  # a bug in one case must not stop the study: keep its traceback
         status, reason = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         (case_dir / "error.txt").write_text(traceback.format_exc(), encoding="utf-8")
@@ -101,8 +103,8 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
 
 
 def _keep_partial(exc: BaseException, case_dir: Path, keep: bool):
-    """The tables of the days a case finished before a bug stopped it (written, unless the run
-    folder already holds them)."""
+    """The tables of the days a case finished before an error that is not a verdict stopped it
+    (`cgfem.evaluation` attaches them to the error); written, unless the run folder holds them."""
     tables = getattr(exc, "partial_tables", None)
     if tables is not None and not keep:
         from cgfem.evaluation import Evaluation
@@ -147,36 +149,91 @@ def warm_up(base_cfg_data: dict) -> None:
 
 
 # ----------------------------------------------------------------------------------------- the table
-def case_row(case, info: dict, outcomes: dict) -> dict:
-    """One row of study.csv: the case, its varied values, status, reason, wall time, outcomes."""
-    return {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-            "wall_s": info["wall_s"], **outcomes}
+class StudyRows:
+    """The study.csv rows of the finished cases, kept compactly as they arrive: per case its fixed
+    fields (case, varied values, status, reason, wall time) and its outcome values as one float
+    array, with the tuple of outcome names shared by every case that has the same ones."""
+
+    def __init__(self):
+        self._names: dict[tuple, tuple] = {}      # one tuple object per distinct set of outcome names
+        self._rows: dict[str, tuple] = {}         # case name -> (fixed, names, values)
+
+    def add(self, case, info: dict, outcomes: dict) -> None:
+        import numpy as np
+
+        names = tuple(outcomes)
+        names = self._names.setdefault(names, names)
+        values = list(outcomes.values())
+        if all(type(v) is float for v in values):
+            values = np.array(values, dtype=float)
+        else:                                     # a text value (a damaged table read back): as it is
+            values = tuple(values)
+        fixed = {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
+                 "wall_s": info["wall_s"]}
+        self._rows[case.name] = (fixed, names, values)
+
+    def __contains__(self, name) -> bool:
+        return name in self._rows
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def statuses(self) -> list[str]:
+        return [fixed["status"] for fixed, _, _ in self._rows.values()]
+
+    def frame(self, study):
+        """The study.csv table: rows in case order; outcome columns by `order_outcome_columns` of
+        their first appearance in case order (what one DataFrame of the row dicts gives)."""
+        import numpy as np
+        import pandas as pd
+
+        from cgfem.study.outcomes import order_outcome_columns, split_outcome
+
+        ordered = [self._rows[c.name] for c in study.cases if c.name in self._rows]
+        fixed_cols = ["case", *study.columns, "status", "reason", "wall_s"]
+        seen, first = set(), {}
+        for _, names, _ in ordered:
+            if id(names) not in seen:
+                seen.add(id(names))
+                first.update((k, None) for k in names if k not in first)
+        outcome = order_outcome_columns([k for k in first if split_outcome(k) and k not in fixed_cols])
+        head = pd.DataFrame([fixed for fixed, _, _ in ordered], columns=fixed_cols)
+        if all(isinstance(v, np.ndarray) for _, _, v in ordered):
+            where = {k: i for i, k in enumerate(outcome)}
+            at: dict[int, tuple] = {}
+            table = np.full((len(ordered), len(outcome)), np.nan)
+            for i, (_, names, values) in enumerate(ordered):
+                if id(names) not in at:
+                    pos = np.array([where.get(k, -1) for k in names], dtype=np.int64)
+                    at[id(names)] = (pos, pos >= 0)
+                pos, ok = at[id(names)]
+                table[i, pos[ok]] = values[ok]
+            tail = pd.DataFrame(table, columns=outcome)
+        else:
+            tail = pd.DataFrame([dict(zip(names, values)) for _, names, values in ordered], columns=outcome)
+        return pd.concat([head, tail], axis=1)
 
 
-def _folder_row(case, out_dir: Path) -> dict | None:
-    """The row of a case finished in an earlier run (None: not finished), from its folder."""
+def _folder_rows(study, out_dir: Path, names=None) -> StudyRows:
+    """The rows of the cases (of `names`, default all) finished in their folders: case.json and
+    the outcomes of the tables' CSV files."""
     from cgfem.study.outcomes import case_outcomes
 
-    case_dir = out_dir / CASES / case.name
-    info = _finished(case_dir)
-    return None if info is None else case_row(case, info, case_outcomes(case_dir))
+    rows = StudyRows()
+    for case in study.cases:
+        if names is not None and case.name not in names:
+            continue
+        case_dir = out_dir / CASES / case.name
+        info = _finished(case_dir)
+        if info is not None:
+            rows.add(case, info, case_outcomes(case_dir))
+    return rows
 
 
-def write_study_csv(study, out_dir: Path, rows: dict | None = None) -> Path:
-    """DIR/study.csv, rows in case order (atomic rewrite): from `rows` (case name -> row of
-    `case_row`) or, without them, read from the finished case folders."""
-    import pandas as pd
-
-    from cgfem.study.outcomes import order_outcome_columns, split_outcome
-
-    if rows is None:
-        found = [_folder_row(case, out_dir) for case in study.cases]
-        ordered = [r for r in found if r is not None]
-    else:
-        ordered = [rows[case.name] for case in study.cases if case.name in rows]
-    fixed = ["case", *study.columns, "status", "reason", "wall_s"]
-    outcome = order_outcome_columns([k for r in ordered for k in r if split_outcome(k) and k not in fixed])
-    df = pd.DataFrame(ordered, columns=fixed + outcome)
+def write_study_csv(study, out_dir: Path, rows: StudyRows | None = None) -> Path:
+    """DIR/study.csv, rows in case order (atomic rewrite): from `rows` or, without them, read from
+    the finished case folders."""
+    df = (rows if rows is not None else _folder_rows(study, out_dir)).frame(study)
     path = out_dir / STUDY_CSV
     tmp = path.with_name(path.name + ".tmp")
     df.to_csv(tmp, index=False, float_format="%.10g")
@@ -227,12 +284,8 @@ def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm, keep_case
     (out_dir / CASES).mkdir(exist_ok=True)
     skipped = len(study.cases) - len(todo)
     pending = {c.name for c in todo}
-    rows = {}                                      # case name -> study.csv row, as cases finish
-    for case in study.cases:                       # finished in an earlier run: read once
-        if case.name not in pending:
-            row = _folder_row(case, out_dir)
-            if row is not None:
-                rows[case.name] = row
+    # the rows of cases finished in an earlier run are read once; the others arrive from the workers
+    rows = _folder_rows(study, out_dir, {c.name for c in study.cases if c.name not in pending})
     t0 = time.perf_counter()
     if skipped:
         log(f"resume: {skipped} of {len(study.cases)} cases already finished")
@@ -251,8 +304,8 @@ def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm, keep_case
             _stop(client, cluster)
     write_study_csv(study, out_dir, rows)
     counts = {"done": 0, "no_steady_state": 0, "failed": 0}
-    for row in rows.values():
-        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    for status in rows.statuses():
+        counts[status] = counts.get(status, 0) + 1
     return StudyRun(out_dir, len(study.cases), counts["done"], counts["no_steady_state"], counts["failed"],
                     skipped, time.perf_counter() - t0, n_workers)
 
@@ -297,7 +350,7 @@ def _stop(client, cluster) -> None:
             cluster.close(timeout=10)
 
 
-def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: dict,
+def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: StudyRows,
              keep_cases: bool = False) -> None:
     from distributed import as_completed
 
@@ -325,7 +378,7 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: dict
                 case_dir.mkdir(parents=True, exist_ok=True)
                 (case_dir / CASE_JSON).write_text(json.dumps(info), encoding="utf-8")
                 info["outcomes"] = case_outcomes(case_dir)     # what the lost worker had written
-            rows[case.name] = case_row(case, info, info.get("outcomes", {}))
+            rows.add(case, info, info.get("outcomes", {}))
             finished += 1
             done += info["status"] == "done"
             bad += info["status"] != "done"
