@@ -220,3 +220,28 @@ def test_written_tables_are_the_run_folders_files(pair, tmp_path):
     for p in paths:
         assert _file_text_lines(p) == _file_text_lines(run_dir / "tables" / p.name), p.name
     assert np.isfinite(r.tables["daily"]["pressure_drop_MPa"]).all()
+
+
+def test_resumed_run_takes_earlier_postgrowth_states_from_checkpoints(tmp_path, monkeypatch):
+    """A run resumed after day 1 has day 0's state only as a checkpoint, day 2's in memory: its
+    tables are those of an uninterrupted run (and of evaluate)."""
+    from cgfem.evaluation import evaluate_run_folder
+    from cgfem.protocol.runner import RunFolder
+
+    full = _config("axisymmetric", protocol={"growth": {"days": 2}}, postgrowth={"days": [0, 2]})
+    part = _config("axisymmetric", postgrowth={"days": []})
+    run_experiment(part, tmp_path / "b", quiet=True)
+    from_files = []
+    real = RunFolder.saved_state
+    monkeypatch.setattr(RunFolder, "saved_state", lambda self, ctx, day: from_files.append(day) or real(self, ctx, day))
+    r_resumed = evaluate_run_folder(full, tmp_path / "b", resume=True)
+    assert from_files == [0]
+    run_experiment(full, tmp_path / "a", quiet=True)
+    r = evaluate(full)
+    assert r_resumed.status == r.status == "done" and [int(d) for d in r_resumed.tables["release"]["day"]] == [0, 2]
+    for name in TABLES:
+        a, b = tmp_path / "a" / "tables" / f"{name}.csv", tmp_path / "b" / "tables" / f"{name}.csv"
+        assert _file_text_lines(a) == _file_text_lines(b) == _csv_lines(r.tables[name]), name
+    for name in ("cc", "slices", "release"):
+        pd.testing.assert_frame_equal(r_resumed.tables[name].drop(columns=[TIMING], errors="ignore"),
+                                      r.tables[name].drop(columns=[TIMING], errors="ignore"), check_exact=True)
