@@ -348,8 +348,9 @@ if __name__ == "__main__":  # pragma: no cover
     _cli()
 else:
     from cgfem_cli.fit_cmd import fit  # noqa: E402  (commands defined in their own modules)
+    from cgfem_cli.plan_cmd import plan  # noqa: E402
     from cgfem_cli.plot_cmd import plot  # noqa: E402
     from cgfem_cli.study_cmd import power, study  # noqa: E402
 
-    for _command in (plot, study, power, fit):
+    for _command in (plot, study, power, fit, plan):
         cli.add_command(_command)
