@@ -10,7 +10,7 @@ from cgfem.config import Config, config_hash, dump_config, load_config, load_con
 from cgfem.errors import ConfigError, InputError
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-SHIPPED = sorted(p for p in CONFIGS.glob("*.yaml") if not p.name.startswith("study_"))  # study files: tests/test_study_spec.py
+SHIPPED = sorted(p for p in CONFIGS.glob("*.yaml") if not p.name.startswith(("study_", "plan_")))  # study, plan files: tests/test_study_spec.py, tests/test_plan.py
 MINIMAL = {"name": "t"}
 
 
