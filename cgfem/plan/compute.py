@@ -3,7 +3,7 @@
 ``compute_plan(plan, ...)`` runs the model (cgfem.plan.jacobian) and then ``design_plan(plan, jac)``,
 which is pure numpy on the Jacobians (cgfem.plan.design) and writes nothing.
 
-Designs compared (README of the plan outputs, docs/guide-plan.md):
+Designs compared (docs/guide-plan.md):
 * ``optimal``: the best integer allocation for the plan's criterion;
 * ``last_day``: the fixed disks, every other disk on the last candidate day;
 * ``equal``: the disks as evenly as possible over the candidate days with the fixed minima kept:

@@ -238,7 +238,7 @@ def _water_fill(n: np.ndarray, extra: int, where: np.ndarray) -> np.ndarray:
 
 
 def baseline_designs(days: list[int], N: int, fixed: np.ndarray) -> tuple[dict, list[str]]:
-    """The comparison designs: last_day, equal, paper (module doc of cgfem.plan.outputs)."""
+    """The comparison designs: last_day, equal, paper (module doc of cgfem.plan.compute)."""
     days = list(days)
     fixed = np.asarray(fixed, int)
     extra = N - int(fixed.sum())
