@@ -15,6 +15,7 @@ import click
 from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_option, handle_errors,
                               out_option, print_version, set_option)
 from cgfem_cli.fit_cmd import fit
+from cgfem_cli.plan_cmd import plan
 from cgfem_cli.plot_cmd import plot
 from cgfem_cli.study_cmd import power, study
 
@@ -266,7 +267,7 @@ def report(root, where):
     click.echo(f"wrote {write_report(root)}")
 
 
-for _command in (plot, study, power, fit):        # commands defined in their own modules
+for _command in (plot, study, power, fit, plan):        # commands defined in their own modules
     cli.add_command(_command)
 
 
