@@ -342,14 +342,15 @@ def report(root, where):
 
 if __name__ == "__main__":  # pragma: no cover
     # `python -m cgfem_cli.main`: run the importable module's cli, whose command modules
-    # (plot, study, power, fit) import helpers from cgfem_cli.main and register on it
+    # (plot, study, power, sensitivity, fit) import helpers from cgfem_cli.main and register on it
     from cgfem_cli.main import cli as _cli
 
     _cli()
 else:
     from cgfem_cli.fit_cmd import fit  # noqa: E402  (commands defined in their own modules)
     from cgfem_cli.plot_cmd import plot  # noqa: E402
+    from cgfem_cli.sensitivity_cmd import sensitivity  # noqa: E402
     from cgfem_cli.study_cmd import power, study  # noqa: E402
 
-    for _command in (plot, study, power, fit):
+    for _command in (plot, study, power, sensitivity, fit):
         cli.add_command(_command)

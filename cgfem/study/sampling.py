@@ -7,7 +7,11 @@ uniform numbers u in (0, 1):
 
 * ``monte_carlo``: independent uniforms from ``numpy.random.default_rng(seed)``;
 * ``latin_hypercube``: for each key, one uniform in each of the ``samples`` equal strata of (0, 1),
-  the strata in an independent random order per key (McKay, Beckman & Conover 1979).
+  the strata in an independent random order per key (McKay, Beckman & Conover 1979);
+* ``saltelli``: Saltelli's cross-sampled matrix of a scrambled Sobol' sequence
+  (``SALib.sample.sobol.sample``, seeded by ``seed``) for the Sobol' indices of
+  :mod:`cgfem.study.sensitivity`: ``samples`` = N base samples give N (2k + 2) rows for k keys, in
+  SALib's row order (A, AB_1..AB_k, BA_1..BA_k, B per base sample), which that analysis relies on.
 
 ``mean`` and ``cv``/``sd`` describe the untruncated distribution. For ``lognormal`` they are the
 mean and SD of the value itself (not of its logarithm): sigma^2 = ln(1 + cv^2),
@@ -22,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Dist", "design_uniforms", "grid_points", "sample_values"]
+__all__ = ["Dist", "design_uniforms", "grid_points", "saltelli_uniforms", "sample_values"]
 
 
 @dataclass(frozen=True)
@@ -61,7 +65,10 @@ class Dist:
 
 
 def design_uniforms(design: str, samples: int, n_keys: int, seed: int) -> np.ndarray:
-    """(samples, n_keys) uniforms in (0, 1) for `design` (monte_carlo | latin_hypercube)."""
+    """(samples, n_keys) uniforms in (0, 1) for `design` (monte_carlo | latin_hypercube); for saltelli,
+    (samples (2 n_keys + 2), n_keys) (see :func:`saltelli_uniforms`)."""
+    if design == "saltelli":
+        return saltelli_uniforms(samples, n_keys, seed)
     rng = np.random.default_rng(seed)
     if design == "latin_hypercube":
         u = np.empty((samples, n_keys))
@@ -71,8 +78,23 @@ def design_uniforms(design: str, samples: int, n_keys: int, seed: int) -> np.nda
     return rng.random((samples, n_keys))
 
 
+def saltelli_uniforms(n_base: int, n_keys: int, seed: int) -> np.ndarray:
+    """Saltelli's sample matrix on the unit hypercube, (n_base (2 n_keys + 2), n_keys).
+
+    SALib's scrambled Sobol' points are multiples of 2^-30 in [0, 1); half a cell (2^-31) is added
+    so that every value is the centre of its dyadic cell, strictly inside (0, 1): no inverse CDF is
+    evaluated at 0 (minus infinity for an untruncated normal). The design's structure is unchanged."""
+    from SALib.sample import sobol
+
+    # names as an array: SALib 1.5.1 passes them to pandas.unique, which takes no list in pandas 3
+    problem = {"num_vars": n_keys, "names": np.array([f"x{j}" for j in range(n_keys)], dtype=object),
+               "bounds": [[0.0, 1.0]] * n_keys}
+    u = sobol.sample(problem, n_base, calc_second_order=True, scramble=True, seed=seed)
+    return u + 2.0 ** -31
+
+
 def sample_values(dists: list[Dist], design: str, samples: int, seed: int) -> np.ndarray:
-    """(samples, len(dists)) sampled values."""
+    """(samples, len(dists)) sampled values ((samples (2k + 2), k) for saltelli)."""
     u = design_uniforms(design, samples, len(dists), seed)
     out = np.empty_like(u)
     for j, d in enumerate(dists):

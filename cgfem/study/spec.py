@@ -5,12 +5,14 @@ Public: ``load_study(path) -> Study`` (spec, base config and every case config, 
 :class:`cgfem.errors.ConfigError` (exit 2); nothing is written by loading.
 
 Keys: ``name``, ``description``, ``base`` (a run config, relative to the study file), ``set``
-(fixed overrides, dotted keys as ``--set``), ``design`` (grid | latin_hypercube | monte_carlo),
-``samples`` (not for grid), ``seed``, ``vary`` (each ``key`` with ``values`` = a grid axis, or a
-``distribution`` normal | lognormal | uniform with ``mean`` and ``cv`` or ``sd``, optional
-``low``/``high`` truncation; uniform takes ``low`` and ``high``), ``power`` (defaults of
-``cgfem power``). A varied ``specimen.composition.<c>.volume_fraction`` must name the constituent
-that keeps the four fractions summing to 1 (``balance: water``).
+(fixed overrides, dotted keys as ``--set``), ``design`` (grid | latin_hypercube | monte_carlo |
+saltelli), ``samples`` (not for grid; for saltelli the N base samples, a power of 2, giving
+N (2k + 2) cases for k sampled keys, no grid axes: see :mod:`cgfem.study.sensitivity`), ``seed``,
+``vary`` (each ``key`` with ``values`` = a grid axis, or a ``distribution`` normal | lognormal |
+uniform with ``mean`` and ``cv`` or ``sd``, optional ``low``/``high`` truncation; uniform takes
+``low`` and ``high``), ``power`` (defaults of ``cgfem power``). A varied
+``specimen.composition.<c>.volume_fraction`` must name the constituent that keeps the four fractions
+summing to 1 (``balance: water``).
 """
 
 from __future__ import annotations
@@ -74,8 +76,9 @@ class StudySpec(_Strict):
     base: str = Field(description="run config the cases start from, relative to the study file")
     set_: dict[str, Any] = Field(default_factory=dict, alias="set",
                                  description="fixed overrides of every case, dotted keys as --set")
-    design: Literal["grid", "latin_hypercube", "monte_carlo"]
-    samples: int | None = Field(None, ge=1, description="sampled specimens per grid point (not for grid)")
+    design: Literal["grid", "latin_hypercube", "monte_carlo", "saltelli"]
+    samples: int | None = Field(None, ge=1, description="sampled specimens per grid point (not for grid); "
+                                                        "saltelli: N base samples (a power of 2), N (2k + 2) cases")
     seed: int = Field(0, ge=0, description="seed of numpy.random.default_rng for the sampled values")
     vary: Annotated[list[VaryEntry], Field(strict=False, min_length=1)]
     power: PowerSpec = PowerSpec()
@@ -103,6 +106,10 @@ class Study:
         data = self.spec.model_dump(mode="json", by_alias=True, exclude_none=True)
         data["cases"] = len(self.cases)
         data["value_columns"] = list(self.columns)
+        if self.spec.design == "saltelli":
+            from cgfem.study.sensitivity import saltelli_record
+
+            data["saltelli"] = saltelli_record(self.spec)
         data["base_config"] = self.base_data
         return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
 
@@ -310,6 +317,10 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
                             f"design monte_carlo or latin_hypercube), got {e.distribution}")
             continue
         problems += _check_distribution(at, e, info)
+    if spec.design == "saltelli":
+        from cgfem.study.sensitivity import saltelli_problems
+
+        problems += saltelli_problems(spec)
     if spec.design == "grid" and spec.samples is not None:
         problems.append(f"samples: expected no samples with design grid (each grid point is one case), got {spec.samples}")
     if spec.design != "grid":
@@ -414,11 +425,15 @@ def _build_cases(study: Study) -> None:
     sampled = [e for e in spec.vary if e.distribution is not None]
     points = grid_points([e.values for e in grid])
     n_samples = spec.samples if spec.design != "grid" else 1
+    if spec.design == "saltelli":                  # N (2k + 2) rows of Saltelli's matrix, no grid axes
+        n_samples = spec.samples * (2 * len(sampled) + 2)
     n_cases = len(points) * n_samples
     if n_cases > MAX_CASES:
-        raise ConfigError(f"vary: expected at most {MAX_CASES} cases, got {n_cases} "
-                          f"({len(points)} grid points x {n_samples} samples)")
-    draws = (sample_values([_dist(e, _bounds(_leaf(e.key))) for e in sampled], spec.design, n_samples, spec.seed)
+        how = (f"N (2k + 2) = {spec.samples} x {2 * len(sampled) + 2} for design saltelli"
+               if spec.design == "saltelli" else f"{len(points)} grid points x {n_samples} samples")
+        raise ConfigError(f"vary: expected at most {MAX_CASES} cases, got {n_cases} ({how})")
+    n_draw = spec.samples if spec.design == "saltelli" else n_samples     # saltelli: N base samples
+    draws = (sample_values([_dist(e, _bounds(_leaf(e.key))) for e in sampled], spec.design, n_draw, spec.seed)
              if sampled else None)
     balance = next((e.balance for e in spec.vary if e.balance), None)
     columns = [e.key for e in spec.vary]
