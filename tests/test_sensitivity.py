@@ -143,7 +143,7 @@ def test_saltelli_bad_input_is_one_line_and_nothing_written(tmp_path):
         assert len(msgs) == 1 and msgs[0].startswith("correlation: expected")
     # through the command: one line, exit 2, no folder
     out = tmp_path / "out"
-    for data in (_spec("bad", good, 12), _spec("bad", good + [{"key": "mesh.n_radial", "values": [2, 3]}], 4)):
+    for data in (_spec("bad", good, 12), _spec("bad", good + [{"key": "material.pg.alpha2", "values": [2.0, 2.1]}], 4)):
         path = tmp_path / "bad.yaml"
         path.write_text(yaml.safe_dump(data))
         res = CliRunner().invoke(cli, ["study", str(path), "--out", str(out)])
@@ -212,8 +212,11 @@ def test_our_estimator_is_salibs_analyze_without_second_order():
     problem = {"num_vars": k, "names": np.array(["x1", "x2", "x3"], dtype=object), "bounds": [[-math.pi, math.pi]] * k}
     ref = salib.analyze(problem, Y, calc_second_order=True, num_resamples=200, conf_level=0.95, seed=4)
     ours = sobol_indices(Y, k, seed=4, num_resamples=200)
-    for name in ("S1", "S1_conf", "ST", "ST_conf"):
+    for name in ("S1", "ST"):
         assert np.array_equal(ours[name], ref[name]), name
+    for name in ("S1_conf", "ST_conf"):          # the same sums, several keys per call: rounding apart
+        assert ours[name] == pytest.approx(ref[name], rel=1e-12, abs=1e-15), name
+        assert (ours[name] > 0.01).all()
     with pytest.raises(ValueError, match="seed"):
         sobol_indices(Y, k, seed=0)
 
@@ -273,8 +276,10 @@ def test_holes_drop_whole_base_samples_and_say_so(tmp_path):
     f = x[:, 0] + 2 * x[:, 1] + 0.5 * x[:, 0] * x[:, 2]
     keep = [j for j in range(n) if j not in (1, 3, 5, 6)]
     ref = sobol_indices(f.reshape(n, step)[keep].ravel(), k, seed=2)
+    mem = table[table["outcome"] == "test.linear"]
     for name in ("S1", "S1_conf", "ST", "ST_conf"):
-        assert lin[name].to_numpy() == pytest.approx(ref[name], rel=1e-6, abs=1e-9)
+        assert mem[name].to_numpy() == pytest.approx(ref[name], rel=1e-12, abs=1e-15)
+        assert lin[name].to_numpy() == pytest.approx(ref[name], rel=1e-5)       # the CSV's 6 digits
     # too few complete base samples: empty indices, the reason in the note
     gap = t[t["outcome"] == "test.gappy"]
     assert gap["S1"].isna().all() and gap["ST"].isna().all() and (gap["n_missing"] == 7 * step).all()

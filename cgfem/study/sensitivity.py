@@ -16,8 +16,9 @@ through interactions), each with a bootstrap confidence interval at ``CONF_LEVEL
 samples (``NUM_RESAMPLES`` resamples, seeded by the study's seed + 1: SALib takes seed 0 for
 "unseeded"). :func:`sobol_indices` runs SALib's own estimator functions with exactly the
 normalisation, resampling and confidence rule of ``analyze(problem, Y, calc_second_order=True,
-...)`` for S1, S1_conf, ST and ST_conf (the test suite checks they are equal) but without its
-second-order bootstrap, which costs k (k - 1) / 2 further estimators per outcome and is not reported.
+...)`` for S1, S1_conf, ST and ST_conf (the test suite checks the numbers are equal, to rounding in
+the intervals, which it computes for several keys per call) but without its second-order bootstrap,
+which costs k (k - 1) / 2 further estimators per outcome and is not reported.
 
 Holes: only ``done`` cases have outcome values (as in ``cgfem power``); a case that is not done
 (no_steady_state, failed, or not finished), or a done case without a finite value of the outcome,
@@ -51,6 +52,7 @@ NUM_RESAMPLES = 1000
 CONF_LEVEL = 0.95
 CONSTANT_RTOL = 1e-12
 MIN_BASE_SAMPLES = 2
+BOOTSTRAP_CHUNK = 4_000_000        # values per bootstrap array (32 MB): keys per estimator call
 NOT_FINISHED = "not finished"
 
 KEY_OUTCOMES = [  # the figure's panels, on the last day each outcome has
@@ -113,8 +115,8 @@ def sobol_indices(Y: np.ndarray, n_keys: int, seed: int, num_resamples: int = NU
     """S1, S1_conf, ST, ST_conf (arrays of n_keys) of outputs `Y` in SALib's Saltelli row order.
 
     The S1/ST part of ``SALib.analyze.sobol.analyze(problem, Y, calc_second_order=True,
-    num_resamples, conf_level, seed)``, step by step with SALib's functions (same numbers), without
-    the second-order indices. `seed` must be >= 1 (SALib does not seed its bootstrap for 0).
+    num_resamples, conf_level, seed)``, step by step with SALib's functions (the same numbers; the
+    intervals to rounding), without the second-order indices. `seed` must be >= 1 (SALib does not seed its bootstrap for 0).
     Non-finite confidence values (a resample without variance) are NaN."""
     from scipy.stats import norm
     from SALib.analyze.sobol import first_order, separate_output_values, total_order
@@ -130,17 +132,21 @@ def sobol_indices(Y: np.ndarray, n_keys: int, seed: int, num_resamples: int = NU
     A, B, AB, _ = separate_output_values(Y, n_keys, N, True)
     r = np.random.default_rng(seed).integers(N, size=(N, num_resamples))
     Z = norm.ppf(0.5 + conf_level / 2)
-    Ar, Br = A[r], B[r]
-    var_diff = np.ptp(np.r_[Ar, Br])
     out = {k: np.zeros(n_keys) for k in ("S1", "S1_conf", "ST", "ST_conf")}
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for j in range(n_keys):
-            ABr = AB[r, j]
-            out["S1"][j] = first_order(A, AB[:, j], B)
-            out["ST"][j] = total_order(A, AB[:, j], B)
-            if var_diff != 0.0:
-                out["S1_conf"][j] = Z * first_order(Ar, ABr, Br).std(ddof=1)
-                out["ST_conf"][j] = Z * total_order(Ar, ABr, Br).std(ddof=1)
+    for j in range(n_keys):
+        out["S1"][j] = first_order(A, AB[:, j], B)
+        out["ST"][j] = total_order(A, AB[:, j], B)
+    # the bootstrap: resample r of the base samples; several keys per call of SALib's estimators
+    # (shape (N, resamples, keys): the same sums as one call per key, at a fraction of the cost)
+    Ar, Br = A[r][..., None], B[r][..., None]
+    if np.ptp(np.r_[Ar, Br]) != 0.0:
+        per_call = max(1, BOOTSTRAP_CHUNK // max(1, N * num_resamples))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for j0 in range(0, n_keys, per_call):
+                js = slice(j0, min(n_keys, j0 + per_call))
+                ABr = AB[:, js][r]
+                out["S1_conf"][js] = Z * first_order(Ar, ABr, Br).std(axis=0, ddof=1)
+                out["ST_conf"][js] = Z * total_order(Ar, ABr, Br).std(axis=0, ddof=1)
     for k in ("S1_conf", "ST_conf"):
         out[k][~np.isfinite(out[k])] = np.nan
     return out
@@ -350,7 +356,7 @@ def plot_sensitivity(table, path: Path, n_base: int) -> Path | None:
         ax.set_title(f"{label}, day {day}", fontsize=9)
         ax.set_yticks(y, labels if n % ncol == 0 else [""] * len(keys), fontsize=7)
         ax.invert_yaxis()
-        ax.set_xlabel("share of the outcome's variance (-)", fontsize=8)
+        ax.set_xlabel("Sobol' index: share of the outcome's variance (-)", fontsize=8)
         if g["ST"].isna().all():
             note = str(g["note"].iloc[0])
             ax.text(0.5, 0.5, "\n".join(note[i:i + 45] for i in range(0, min(len(note), 225), 45)),
@@ -363,8 +369,9 @@ def plot_sensitivity(table, path: Path, n_base: int) -> Path | None:
         ax.barh(y + 0.2, g["S1"], 0.4, xerr=err("S1_conf"), color="tab:orange", ecolor="k", capsize=2,
                 error_kw={"lw": 0.7}, label="S1 first order (alone)")
         ax.axvline(0, color="k", lw=0.6)
-        ax.set_xlim(min(-0.05, float(np.nanmin(g["S1"] - err("S1_conf"))) - 0.02),
-                    max(1.05, float(np.nanmax(g["ST"] + err("ST_conf"))) + 0.02))
+        lo = np.nanmin(np.r_[g["S1"] - err("S1_conf"), g["ST"] - err("ST_conf")])
+        hi = np.nanmax(np.r_[g["S1"] + err("S1_conf"), g["ST"] + err("ST_conf")])
+        ax.set_xlim(min(-0.05, float(lo) - 0.02), max(1.05, float(hi) + 0.02))
         ax.grid(True, axis="x", alpha=0.3)
         if n == 0:
             ax.legend(fontsize=7, loc="lower right")
