@@ -104,20 +104,14 @@ def saltelli_record(spec) -> dict:
 
 
 # ----------------------------------------------------------------------------------------- the indices
-def _problem(n_keys: int) -> dict:
-    # names as an array: SALib 1.5.1 passes them to pandas.unique, which takes no list in pandas 3
-    return {"num_vars": n_keys, "names": np.array([f"x{j}" for j in range(n_keys)], dtype=object),
-            "bounds": [[0.0, 1.0]] * n_keys}
-
-
 def sobol_indices(Y: np.ndarray, n_keys: int, seed: int, num_resamples: int = NUM_RESAMPLES,
                   conf_level: float = CONF_LEVEL) -> dict[str, np.ndarray]:
     """S1, S1_conf, ST, ST_conf (arrays of n_keys) of outputs `Y` in SALib's Saltelli row order.
 
     The S1/ST part of ``SALib.analyze.sobol.analyze(problem, Y, calc_second_order=True,
     num_resamples, conf_level, seed)``, step by step with SALib's functions (the same numbers; the
-    intervals to rounding), without the second-order indices. `seed` must be >= 1 (SALib does not seed its bootstrap for 0).
-    Non-finite confidence values (a resample without variance) are NaN."""
+    intervals to rounding), without the second-order indices. `seed` must be >= 1 (SALib does not
+    seed its bootstrap for 0). Non-finite confidence values (a resample without variance) are NaN."""
     from scipy.stats import norm
     from SALib.analyze.sobol import first_order, separate_output_values, total_order
 

@@ -314,7 +314,7 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
             continue
         if spec.design == "grid":
             problems.append(f"{at}.distribution: expected values only with design grid (a distribution needs "
-                            f"design monte_carlo or latin_hypercube), got {e.distribution}")
+                            f"design monte_carlo, latin_hypercube or saltelli), got {e.distribution}")
             continue
         problems += _check_distribution(at, e, info)
     if spec.design == "saltelli":
