@@ -17,6 +17,7 @@ from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_op
 from cgfem_cli.fit_cmd import fit
 from cgfem_cli.plan_cmd import plan
 from cgfem_cli.plot_cmd import plot
+from cgfem_cli.sensitivity_cmd import sensitivity
 from cgfem_cli.study_cmd import power, study
 
 
@@ -267,7 +268,7 @@ def report(root, where):
     click.echo(f"wrote {write_report(root)}")
 
 
-for _command in (plot, study, power, fit, plan):        # commands defined in their own modules
+for _command in (plot, study, power, sensitivity, fit, plan):        # commands defined in their own modules
     cli.add_command(_command)
 
 
