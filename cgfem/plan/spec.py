@@ -31,7 +31,8 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from cgfem.config.load import _describe, _did_you_mean, _Loader, _show, _yaml_problem, load_config_dict
+from cgfem.config.keys import bounds, did_you_mean, get, set_value
+from cgfem.config.load import _describe, _Loader, _show, _yaml_problem, load_config_dict
 from cgfem.errors import ConfigError, InputError
 
 __all__ = ["MeasureSpec", "Plan", "PlanMeasure", "PlanSpec", "key_bounds", "load_plan", "load_plan_dict"]
@@ -115,20 +116,13 @@ def key_bounds(key: str, cfg) -> tuple[float, float, bool, bool]:
 
     The one place the plan uses the config's key helpers (the same ones `cgfem fit` and
     `cgfem study` use for their keys)."""
-    from cgfem.fit import check_params, param_bounds
+    from cgfem.fit import check_params
 
     try:
         check_params([key], cfg)
     except InputError as exc:
         raise ValueError(str(exc).split(": ", 1)[-1]) from None
-    return param_bounds(key)
-
-
-def _get(cfg, key: str):
-    obj = cfg
-    for part in key.split("."):
-        obj = getattr(obj, part)
-    return obj
+    return tuple(bounds(key))
 
 
 # ------------------------------------------------------------------------------------- loading
@@ -151,7 +145,7 @@ def load_plan(path: str | Path) -> Plan:
 
 
 def load_plan_dict(data: dict, root: Path | str = ".", path: Path | None = None) -> Plan:
-    from cgfem.study.spec import _check_set, _set_dotted
+    from cgfem.study.spec import _check_set
 
     try:
         spec = PlanSpec.model_validate(data)
@@ -173,7 +167,7 @@ def load_plan_dict(data: dict, root: Path | str = ".", path: Path | None = None)
     merged = base_cfg.model_dump(mode="json")
     merged["postgrowth"]["days"] = []              # the plan harvests on its candidate days instead
     for key, value in spec.set_.items():
-        _set_dotted(merged, key, value)
+        set_value(merged, key, value)
     try:
         cfg = load_config_dict(merged)             # base + set
     except ConfigError as exc:
@@ -219,7 +213,7 @@ def _check_estimate(spec: PlanSpec, cfg):
             b = key_bounds(key, cfg)
         except ValueError as exc:
             raise ConfigError(f"{at}: {exc}") from None
-        value = _get(cfg, key)
+        value = get(cfg, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ConfigError(f"{at}: expected a key with one finite number in the config (after set), got "
                               f"{_show(value)} for {key}")
@@ -260,7 +254,7 @@ def _check_measures(spec: PlanSpec, cfg) -> list[PlanMeasure]:
                               f"empty slice")
         else:
             known = ", ".join((*cat["slices"], *cat["release"], *cat["daily"]))
-            raise ConfigError(f"{at}.measure: expected one of {known}{_did_you_mean(m.measure, known.split(', '))}, "
+            raise ConfigError(f"{at}.measure: expected one of {known}{did_you_mean(m.measure, known.split(', '))}, "
                               f"got {m.measure!r}")
         sd, relative = _parse_sd(m.sd, f"{at}.sd")
         pm = PlanMeasure(table, m.measure, sl, sd, relative, str(m.sd))
@@ -318,7 +312,7 @@ def _check_criterion(spec: PlanSpec, keys: list[str], theta: list[float]) -> tup
     if c.startswith("se:"):
         key = c[3:].strip()
         if key not in keys:
-            raise ConfigError(f"criterion: expected se:<one of the estimated keys>{_did_you_mean(key, keys)}, "
+            raise ConfigError(f"criterion: expected se:<one of the estimated keys>{did_you_mean(key, keys)}, "
                               f"got {spec.criterion!r}")
         return "se", key
     raise ConfigError(f"criterion: expected D, A or se:<estimated key>, got {spec.criterion!r}")
@@ -378,7 +372,7 @@ def _messages(exc: ValidationError) -> list[str]:
             model = _FIELDS.get(parent.split("[")[0], PlanSpec)
             allowed = [f.alias or n for n, f in model.model_fields.items()]
             leaf = key.rsplit(".", 1)[-1]
-            lines.append(f"{key}: expected one of {', '.join(allowed)}{_did_you_mean(leaf, allowed)}, "
+            lines.append(f"{key}: expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, "
                          f"got an unknown key")
         elif err["type"] == "missing":
             lines.append(f"{key}: expected a value (this key is required), got nothing")
