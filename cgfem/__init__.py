@@ -4,9 +4,9 @@
 first use, so that `import cgfem` (and `cgfem validate`) loads no numerical module.
 """
 
-__version__ = "0.1.0"
+from cgfem.version import __version__
 
-__all__ = ["evaluate"]
+__all__ = ["__version__", "evaluate"]
 
 
 def __getattr__(name):

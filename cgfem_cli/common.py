@@ -21,7 +21,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 def print_version(ctx: click.Context, _param, value: bool) -> None:
     if value and not ctx.resilient_parsing:
-        from cgfem import __version__
+        from cgfem.version import __version__
 
         click.echo(f"cgfem {__version__}")
         ctx.exit()

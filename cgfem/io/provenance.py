@@ -19,11 +19,11 @@ def git_commit() -> str | None:
 
 
 def write_run_json(path: Path, cfg, info: dict) -> None:
-    import cgfem
+    from cgfem.version import __version__
     from cgfem.config import config_hash
 
     doc = {
-        "cgfem_version": cgfem.__version__,
+        "cgfem_version": __version__,
         "git_commit": git_commit(),
         "config_name": cfg.name,
         "config_hash": config_hash(cfg),

@@ -134,7 +134,7 @@ def evaluate_point(cfg_data: dict, days: list[int], measures: list[tuple[str, st
     raises for a model problem (status failed / no_steady_state with the reason)."""
     t0 = time.perf_counter()
     try:
-        from cgfem import evaluate
+        from cgfem.evaluation import evaluate
         from cgfem.config import load_config_dict
 
         r = evaluate(load_config_dict(cfg_data))
