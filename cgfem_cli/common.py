@@ -14,7 +14,8 @@ from pathlib import Path
 import click
 
 __all__ = ["CONTEXT", "check_resources", "config_argument", "fail", "fast_option", "handle_errors",
-           "out_option", "print_version", "set_option"]
+           "out_option", "print_version", "scheduler_option", "set_option",
+           "workers_option"]
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
@@ -89,5 +90,11 @@ fast_option = click.option(
     "--fast", is_flag=True,
     help="Run every trial on the axisymmetric fast path (the same as --set mesh.kind=axisymmetric): "
          "exact for the confined growth protocol these searches run.")
+workers_option = click.option(
+    "--workers", type=click.IntRange(min=1), default=None, metavar="N",
+    help="Local Dask worker processes, one thread each [default: the machine's cores].")
+scheduler_option = click.option(
+    "--scheduler", default=None, metavar="ADDRESS",
+    help="Submit to an existing Dask cluster (e.g. tcp://host:8786) instead of a local one.")
 out_option = click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
                           help="Output folder [default: results/<name>].")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.common import handle_errors
+from cgfem_cli.common import handle_errors, scheduler_option, workers_option
 
 
 def _short(key: str) -> str:
@@ -24,10 +24,8 @@ def _short(key: str) -> str:
 @click.argument("plan_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Plan folder [default: results/<name>]. Never overwritten.")
-@click.option("--workers", type=click.IntRange(min=1), default=None, metavar="N",
-              help="Local Dask worker processes, one thread each [default: the machine's cores].")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Submit the model runs to an existing Dask cluster (e.g. tcp://host:8786).")
+@workers_option
+@scheduler_option
 @handle_errors
 def plan(plan_file, out, workers, scheduler, where):
     """Optimal harvest days and disks per day for estimating config keys.

@@ -10,17 +10,15 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.common import fail, handle_errors
+from cgfem_cli.common import fail, handle_errors, scheduler_option, workers_option
 
 
 @click.command("study")
 @click.argument("study_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Study folder [default: results/<name>]. Never overwritten; see --resume.")
-@click.option("--workers", type=click.IntRange(min=1), default=None, metavar="N",
-              help="Local Dask worker processes, one thread each [default: the machine's cores].")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Submit to an existing Dask cluster (e.g. tcp://host:8786) instead of a local one.")
+@workers_option
+@scheduler_option
 @click.option("--resume", is_flag=True, help="Continue a study folder: finished cases are skipped.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
               help="Add a fixed override to the study's set (repeatable), e.g. --set mesh.n_radial=6.")

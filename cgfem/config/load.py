@@ -85,6 +85,25 @@ def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
     return load_config_dict(data, overrides)
 
 
+def read_yaml_mapping(path: str | Path, what: str, keys_hint: str) -> dict:
+    """The top-level mapping of a study or plan file (`what`: "study", "plan"); ConfigError with one
+    line naming the file otherwise (`keys_hint`: the keys the message lists, e.g. "name, base, ...")."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: expected a {what} file, got no such file") from None
+    except (IsADirectoryError, UnicodeDecodeError):
+        raise ConfigError(f"{path}: expected a UTF-8 YAML {what} file, got a folder or binary file") from None
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506  (a SafeLoader)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: {_yaml_problem(exc)}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of {what} keys ({keys_hint}), got {_show(data)}")
+    return data
+
+
 def load_config_dict(data: Mapping[str, Any], overrides: Iterable[str] = ()) -> Config:
     """Validate a plain mapping (as read from YAML) after applying ``KEY=VALUE`` overrides."""
     if not isinstance(data, Mapping):

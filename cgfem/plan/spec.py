@@ -28,11 +28,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from cgfem.config.keys import bounds, did_you_mean, get, set_value
-from cgfem.config.load import _describe, _Loader, _show, _yaml_problem, load_config_dict
+from cgfem.config.load import _describe, _show, load_config_dict, read_yaml_mapping
 from cgfem.errors import ConfigError, InputError
 
 __all__ = ["MeasureSpec", "Plan", "PlanMeasure", "PlanSpec", "key_bounds", "load_plan", "load_plan_dict"]
@@ -128,19 +127,7 @@ def key_bounds(key: str, cfg) -> tuple[float, float, bool, bool]:
 # ------------------------------------------------------------------------------------- loading
 def load_plan(path: str | Path) -> Plan:
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: expected a plan file, got no such file") from None
-    except (IsADirectoryError, UnicodeDecodeError):
-        raise ConfigError(f"{path}: expected a UTF-8 YAML plan file, got a folder or binary file") from None
-    try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506  (a SafeLoader)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {_yaml_problem(exc)}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of plan keys (name, base, estimate, candidate_days, "
-                          f"measures, specimens, ...), got {_show(data)}")
+    data = read_yaml_mapping(path, "plan", "name, base, estimate, candidate_days, measures, specimens, ...")
     return load_plan_dict(data, path.parent, path)
 
 

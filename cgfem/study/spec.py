@@ -27,7 +27,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from cgfem.config.keys import Bounds, bounds, did_you_mean, get, key_type, schema_field, set_value, unknown_key
-from cgfem.config.load import (_describe, _dotted, _Loader, _show, _yaml_problem, load_config, load_config_dict,
+from cgfem.config.load import (read_yaml_mapping, _describe, _dotted, _show, load_config, load_config_dict,
                                parse_overrides)
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError
@@ -121,19 +121,7 @@ def load_study(path: str | Path, overrides=(), samples: int | None = None) -> St
     """Read and validate a study file; `overrides` (``KEY=VALUE``) are added to its ``set`` and
     `samples` replaces its ``samples`` (e.g. a quick pilot of a large Monte Carlo)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: expected a study file, got no such file") from None
-    except (IsADirectoryError, UnicodeDecodeError):
-        raise ConfigError(f"{path}: expected a UTF-8 YAML study file, got a folder or binary file") from None
-    try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506  (a SafeLoader)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: {_yaml_problem(exc)}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of study keys (name, base, design, vary, ...), "
-                          f"got {_show(data)}")
+    data = read_yaml_mapping(path, "study", "name, base, design, vary, ...")
     if overrides:
         data = {**data, "set": {**(data.get("set") or {}), **dict(parse_overrides(overrides))}}
     if samples is not None:
