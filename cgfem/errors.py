@@ -41,6 +41,20 @@ class NumericalError(CgfemError):
         super().__init__(prefix + reason)
 
 
+class MeshLimitError(NumericalError):
+    """The specimen has a steady state that the mesh cannot represent (a verdict about the mesh,
+    not the specimen): this mesh carries less than the target flux, the mesh-converged capacity
+    of the specimen more (cgfem/protocol/capacity.py). `n_thickness`: the `mesh.n_thickness`
+    that represents it; capacities and target in mm/s."""
+
+    def __init__(self, reason, n_thickness=None, capacity_mesh=None, capacity_converged=None,
+                 target=None, day=None, step="mesh"):
+        super().__init__(reason, day=day, step=step)
+        self.n_thickness = n_thickness
+        self.capacity_mesh, self.capacity_converged, self.target = (capacity_mesh,
+                                                                     capacity_converged, target)
+
+
 class OutOfMemoryError(NumericalError):
     """The machine ran out of memory during a run (exit 3; finished days are kept)."""
 

@@ -54,10 +54,7 @@ def layer_profiles(day, sp, cf: CentroidFields, stimulated, tresca_half=False) -
         "stimulated_fraction": np.asarray(stimulated, float), "phi_s": cf.phi_s,
     }
     counts = np.bincount(layer, minlength=n)
-    rows = []
-    for L in range(n):
-        row = {"day": day, "layer": L + 1}
-        for name, v in cols.items():
-            row[name] = float(np.bincount(layer, weights=v, minlength=n)[L] / counts[L])
-        rows.append(row)
-    return rows
+    means = {name: (np.bincount(layer, weights=v, minlength=n) / counts).tolist()
+             for name, v in cols.items()}
+    return [{"day": day, "layer": L + 1, **{name: m[L] for name, m in means.items()}}
+            for L in range(n)]

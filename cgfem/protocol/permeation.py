@@ -159,11 +159,11 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
                 stats.wall_s = time.perf_counter() - t0
                 return xn, stats
         if diag.max_flux_mm_per_s < velocity_mm_per_s:
-            raise NumericalError(
-                f"no steady state exists at {target:.4g} um/s: the largest steady flux this "
-                f"specimen carries is {diag.max_flux_mm_per_s * 1e3:.4g} um/s (at a pressure drop "
-                f"of {diag.pressure_at_max_MPa:.3g} MPa; {diag.reason}); flux continuation "
-                f"reached {reached:.4g} um/s", step="permeation")
+            from cgfem.protocol.capacity import steady_state_verdict
+
+            # no steady state on this mesh: the specimen's (mesh-converged) capacity decides
+            raise steady_state_verdict(sp, gs, x_start, velocity_mm_per_s, diag.max_flux_mm_per_s,
+                                       diag.pressure_at_max_MPa, diag.reason, reached * 1e-3)
         raise NumericalError(
             f"the solver failed at {reached:.4g} um/s (target {target:.4g} um/s) although a steady "
             f"state exists (pressure-controlled continuation reaches "
@@ -196,8 +196,17 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
     Pressure control has a solution up to pore collapse even where flux control has none: if the
     flux peaks below the target, no steady state exists at that flux (the compacting drain layer
     throttles the flow faster than the pressure drives it). Stops at the peak, at the target, or
-    when the drain-side pores close.
+    when the drain-side pores close. A laterally uniform specimen is traced on its exact confined
+    column (`Column.pressure_trace`, the same stepping; cgfem/protocol/confined.py).
     """
+    from cgfem.protocol.predictor import column_for
+
+    col = column_for(sp, gs)
+    s = None if col is None else col.uniform(x_drained)
+    if s is not None and col.isotropic(col.layer_stress(s[0])[1]):
+        # a laterally uniform confined specimen: the same continuation on its exact column
+        mx, P, reason, curve, best = col.pressure_trace(s[0], v_target_mm_per_s, dp0_MPa, dp_max_MPa)
+        return FluxCapacity(mx, P, reason, curve, col.prolong(x_drained, best[0], best[1], 0.0))
     dm = sp.model.bc("pressure_control")
     sup = sp.mesh.nodes("supply")
 

@@ -36,7 +36,8 @@ from cgfem.growth.params import growth_params_from_config
 from cgfem.growth.state import Densities, SpecimenGrowth
 from cgfem.post import measures as pm
 from cgfem.protocol.material_day import apply_material_day
-from cgfem.protocol.postgrowth_solves import _current, compress, unload
+from cgfem.protocol.confined import centroid_fields, compress, element_volumes, platen_stress, transfer
+from cgfem.protocol.postgrowth_solves import _current, unload
 from cgfem.protocol.postgrowth_tables import (CC_COLUMNS, RELEASE_COLUMNS, SLICE_TAIL,  # noqa: F401
                                               ha_column, write_day_tables, write_released_vtu)
 
@@ -65,14 +66,11 @@ class PostgrowthResult:
 
 def _cc_point(sp, x, gs, dm, Vs, groups, n, planes, z_ref, h_ref, strain):
     """Stress, strain, void ratio and permeability per slice (+ total, last) of one CC state."""
-    from cgfem.protocol.specimen import centroid_fields
-
     mesh, model, prm = sp.mesh, sp.model, sp.params
     sup = mesh.nodes("supply")
-    ev = sp.assembler.assemble(x, dm, gs, steady=True, with_tangent=False)
-    total_szz = model.axial_force(ev.R_full, "supply") / model.face_area("supply")
+    total_szz = platen_stress(sp, x, gs, dm.name)
     cf = centroid_fields(sp, x, gs)
-    V = model.element_volumes(x)
+    V = element_volumes(sp, x, gs)
     szz = pm.weighted_mean(cf.T[:, 2, 2], V, groups, n)
     szz[-1] = total_szz
     z = _current(sp, x)[:, 2]
@@ -109,7 +107,7 @@ def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) 
     model.set_pressure(x, 0.0)
     dm_b = model.bc("bioreactor_drained")
     dm_t = model.bc("cc_transfer")
-    x_t, st = unload(sp, x, gs, dm_b, dm_t, name="transfer", progress=report("transfer"))
+    x_t, st = transfer(sp, x, gs, dm_b, dm_t, name="transfer", progress=report("transfer"))
     timings["transfer_s"], stats["transfer"] = st["wall_s"], st
     z_t = _current(sp, x_t)[:, 2]
     h_ref = float(z_t[mesh.nodes("supply")].mean())

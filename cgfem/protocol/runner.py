@@ -24,18 +24,20 @@ import numpy as np
 
 from cgfem.errors import InputError, NumericalError, OutOfMemoryError
 from cgfem.growth.params import GrowthParams, growth_params_from_config
-from cgfem.growth.state import Densities, SpecimenGrowth, grow
+from cgfem.growth.state import Densities, SpecimenGrowth
 from cgfem.growth.triggers import stimulated_mask
 from cgfem.io.tables import write_csv
 from cgfem.protocol.checkpoints import (DayState, checkpoint_path, last_checkpoint,  # noqa: F401
                                         load_checkpoint, load_warm_start, save_checkpoint, snapshot)
-from cgfem.protocol.fields import daily_row, layer_profiles, platen_stress
+from cgfem.protocol.confined import (centroid_fields, drained_equilibrium, grow, mechanics,
+                                     permeate_steady, permeate_transient, platen_stress,
+                                     route_applies)
+from cgfem.protocol.fields import daily_row, layer_profiles
 from cgfem.protocol.material_day import apply_material_day
-from cgfem.protocol.permeation import (drained_equilibrium, permeate_steady, permeate_transient,
-                                       supply_pressure)
+from cgfem.protocol.permeation import supply_pressure
 from cgfem.protocol.progress import Progress
 from cgfem.config.schedule import platen_height_mm, velocity_um_per_s
-from cgfem.protocol.specimen import Specimen, build_specimen, centroid_fields
+from cgfem.protocol.specimen import Specimen, build_specimen
 
 DAILY_COLUMNS = ["day", "pressure_drop_MPa", "supply_stress_zz_MPa", "max_tresca_MPa",
                  "stimulated_fraction", "max_compressive_strain", "newton_iterations", "wall_s",
@@ -115,7 +117,7 @@ def start_state(ctx: RunContext) -> DayState:
 def permeation_day(ctx: RunContext, state: DayState, warm: np.ndarray | None):
     """The day's permeation steady state (direct steady solve, or ramp + hold)."""
     sp, perm = ctx.sp, ctx.cfg.protocol.permeation
-    gs = state.growth.mechanics(ctx.rho)
+    gs = mechanics(state.growth, ctx.rho)
     v = velocity_um_per_s(ctx.cfg, state.day) * 1e-3
     if v == 0.0:
         # rest day: no flow, the day's state is the drained bioreactor state (p = 0)
@@ -134,6 +136,8 @@ def permeation_day(ctx: RunContext, state: DayState, warm: np.ndarray | None):
     if warm is not None and (state.day == 0
                              or velocity_um_per_s(ctx.cfg, state.day - 1) != velocity_um_per_s(ctx.cfg, state.day)):
         warm = None        # yesterday's steady state is a Newton start only at the same velocity
+    if warm is not None and route_applies(sp, gs):
+        warm = None        # solved on the confined column (cgfem/protocol/confined.py)
     if warm is not None:
         # the steady state moves little from one day to the next: try Newton from yesterday's
         from cgfem.solver.newton import newton
@@ -159,7 +163,7 @@ def permeation_day(ctx: RunContext, state: DayState, warm: np.ndarray | None):
 def record_day(ctx: RunContext, state: DayState, x_perm, stats, wall):
     sp, cfg = ctx.sp, ctx.cfg
     trig = cfg.protocol.growth.trigger
-    gs = state.growth.mechanics(ctx.rho)
+    gs = mechanics(state.growth, ctx.rho)
     cf = centroid_fields(sp, x_perm, gs)
     stim = stimulated_mask(trig, cf)
     half = trig.tresca == "half"
@@ -202,12 +206,12 @@ def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
     # collagen remodeling: the growth solve and the re-equilibration see the network of the
     # state with day + 1 increments (cgfem.growth.laws)
     apply_material_day(sp, ctx.gp, state.day + 1)
-    sg, rep = grow(state.growth, stim, ctx.gp, sp.params)
+    sg, rep = grow(sp, state.growth, stim, ctx.gp, sp.params)
     ctx.timers.growth_solve += time.perf_counter() - t0
     t0 = time.perf_counter()
     h = platen_height_mm(cfg, state.day)
     try:
-        x, st = drained_equilibrium(sp, state.x, sg.mechanics(ctx.rho), platen_from=h,
+        x, st = drained_equilibrium(sp, state.x, mechanics(sg, ctx.rho), platen_from=h,
                                     platen_to=h, name="re-equilibration")
     except NumericalError:
         x, st = _reequilibrate_gradually(ctx, state, sg)
@@ -215,7 +219,7 @@ def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
     h_next = platen_height_mm(cfg, state.day + 1)
     if h_next != h:
         # a per-day platen schedule: drained step to the next day's height before its permeation
-        x, st = drained_equilibrium(sp, x, sg.mechanics(ctx.rho), platen_from=h, platen_to=h_next,
+        x, st = drained_equilibrium(sp, x, mechanics(sg, ctx.rho), platen_from=h, platen_to=h_next,
                                     name="platen move")
         ctx.steps.append({**st.__dict__, "day": state.day + 1})
         ctx.progress.log(f"day {state.day + 1}: platen moved drained {h:g} -> {h_next:g} mm "
