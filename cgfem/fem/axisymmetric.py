@@ -146,7 +146,8 @@ class AxisymmetricModel(NodalModel):
     def compute_F(self, u: np.ndarray, F: np.ndarray) -> np.ndarray:
         b = self.bases
         ak.axi_deformation_gradient(b.dN, b.Nq, self.Rq, np.ascontiguousarray(u[self.tE]), F)
-        return np.linalg.det(F)
+        # F = [[F_rr, 0, F_rz], [0, F_tt, 0], [F_zr, 0, F_zz]] (torsion-free): det in closed form
+        return F[..., 1, 1] * (F[..., 0, 0] * F[..., 2, 2] - F[..., 0, 2] * F[..., 2, 0])
 
     def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, **_):
         b = self.bases

@@ -247,6 +247,8 @@ class Column:
         S = Pzz - 0.5 * (p[:-1] + p[1:])
         dp = np.diff(p)
         q = k * dp / (lam * h)
+        self._term_force = float(np.abs(S).max())
+        self._term_flow = float(np.abs(q).max())
         R = np.zeros(y.size)
         Ru, Rp = R[0::2], R[1::2]
         Ru[:-1] -= S
@@ -299,8 +301,11 @@ class Column:
 
     def _solve(self, y, mode, v, c_m, s, lam_n, force, flow, max_iter=30):
         """Newton with a backtracking line search on the free unknowns of `mode` from the
-        interleaved state y (its fixed entries are the prescribed values). Returns
-        (y, iterations, "") or (None, iterations, reason)."""
+        interleaved state y (its fixed entries are the prescribed values). Converged: the largest
+        free residual of each field below 1e-13 of its scale (the given one or the largest term,
+        axial stress or Darcy flux, if larger; times n / 12 on fine columns, where the pressure
+        differences of thin layers lose digits), or below 1e-10 when no step reduces it further
+        (round-off). Returns (y, iterations, "") or (None, iterations, reason)."""
         from scipy.linalg import solve_banded
 
         free, valid, flat, is_p = self._pattern(mode)
@@ -311,17 +316,22 @@ class Column:
         if nf == 0:
             return y, 0, ""
         has_u, has_p = (~is_p).any(), is_p.any()
+        tol = 1e-13 * max(1.0, self.n / 12.0)
+        floor = 1e-10
 
         def merit(R):
             Rf = R[free]
             return ((np.abs(Rf[~is_p]).max() / force if has_u else 0.0)
                     + (np.abs(Rf[is_p]).max() / flow if has_p else 0.0))
 
+        scale_y = max(self.H0, np.abs(y[1::2]).max())
+        # the term scales: the largest axial stress and Darcy flux of the start
+        force = max(force, self._term_force)
+        flow = max(flow, self._term_flow * abs(s))
         m0 = merit(R)
         hist = [m0]
-        scale = max(self.H0, np.abs(y[1::2]).max())
         for it in range(max_iter):
-            if m0 <= 1e-14:
+            if m0 <= tol:
                 return y, it, ""
             if it >= 8 and m0 > 1e-3 * hist[-6]:
                 return None, it, "stagnation"        # not converging (e.g. beyond a fold in the flux)
@@ -344,12 +354,12 @@ class Column:
                     why = wt
                 alpha *= 0.5
             else:
-                return (y, it, "") if m0 <= 1e-12 else (None, it + 1, why)
+                return (y, it, "") if m0 <= floor else (None, it + 1, why)
             y, R, Ke, m0 = yt, Rt, Kt, merit(Rt)
             hist.append(m0)
-            if alpha == 1.0 and np.abs(d).max() <= 1e-15 * scale:
-                return (y, it + 1, "") if m0 <= 1e-12 else (None, it + 1, "stagnation")
-        return (y, max_iter, "") if m0 <= 1e-12 else (None, max_iter, "max_iterations")
+            if alpha == 1.0 and np.abs(d).max() <= 1e-15 * scale_y:
+                return (y, it + 1, "") if m0 <= floor else (None, it + 1, "stagnation")
+        return (y, max_iter, "") if m0 <= floor else (None, max_iter, "max_iterations")
 
     def _scales(self, v, s):
         prm = self.params
@@ -426,29 +436,42 @@ class Column:
         _, _, k, _, ok = self._material(lam)
         return float(k[-1] * (p[-1] - p[-2]) / (lam[-1] * self.h[-1]))
 
-    def pressure_trace(self, uz, v_target, dp0=0.05, dp_max=20.0, v_scale=None):
+    def pressure_trace(self, uz, v_target, dp0=0.05, dp_max=20.0, v_scale=None, p_rtol=1e-4):
         """The pressure-controlled continuation of `cgfem.protocol.permeation.flux_capacity` on
-        the column, from the drained state u_z (p = 0): the same pressure stepping and flux-peak
-        detection, stopping at the peak, at the target inflow `v_target` (mm/s; math.inf: the peak)
-        or where the drain-side pores close. `v_scale`: the flow scale of the convergence test
-        (default v_target). Returns (max_flux, pressure_at_max, reason, curve, (u_z, p) at the
-        peak)."""
+        the column, from the drained state u_z (p = 0): the supply pressure rises from 0 (steps
+        grown 1.5x after a success, halved after a failure, each solve started from the secant
+        extrapolation of the last two states), stopping at the target inflow `v_target` (mm/s;
+        math.inf: none), past the peak of the flux (refined around it to 0.05 dp0), where the
+        drain-side pores close or Newton fails (pressure resolved to `p_rtol`), or at dp_max.
+        `v_scale`: the flow scale of the convergence test (default v_target). Returns (max_flux,
+        pressure_at_max, reason, curve, (u_z, p) at the peak)."""
         state = (np.array(uz, float), np.zeros(self.n + 1))
         flow = self._scales(v_target if v_scale is None else v_scale, 1.0)[1]
         P, dP = 0.0, dp0
         curve = [(0.0, 0.0)]
         best, s_best = (0.0, 0.0), state
+        prev = None                                # (P, state) before the current one on the path
         reason = "pressure limit reached"
         while P < dp_max:
-            out = self.pressure_state(*state, P + dP, flow)
+            P1 = min(P + dP, dp_max)
+            start = state
+            if prev is not None and P > prev[0]:
+                w = (P1 - P) / (P - prev[0])
+                start = tuple(a + w * (a - b) for a, b in zip(state, prev[1]))
+                if not (self.stretch(start[0]) > self.phi).all():
+                    start = state
+            out = self.pressure_state(*start, P1, flow)
+            if out[0] is None and start is not state:
+                out = self.pressure_state(*state, P1, flow)
             if out[0] is None:
-                if dP < max(1e-4 * dp0, 0.01 * P):
+                if dP < max(1e-4 * dp0, p_rtol * P):
                     reason = ("the drain-side pores close" if out[1] == "pore_collapse"
                               else f"pressure continuation stopped ({out[1]})")
                     break
                 dP *= 0.5
                 continue
-            state, P = out[:2], P + dP
+            prev = (P, state)
+            state, P = out[:2], P1
             q = self.inflow(*state)
             curve.append((P, q))
             if q > best[0]:
@@ -460,7 +483,7 @@ class Column:
                 if dP < 0.05 * dp0:
                     reason = "the flux decreases with pressure beyond this point"
                     break
-                state, P, dP = s_best, best[1], 0.25 * dP    # refine around the peak
+                state, P, dP, prev = s_best, best[1], 0.25 * dP, None   # refine around the peak
                 continue
             dP *= 1.5
         return best[0], best[1], reason, curve, s_best
