@@ -26,6 +26,10 @@ set:
 design: monte_carlo
 samples: 200
 seed: 1
+# a disk whose steady state this mesh cannot represent (the drain-side compacted layer of a soft or
+# impermeable disk needs more layers: docs/guide-study.md, "Mesh verdicts") runs again at the
+# mesh.n_thickness that represents it, instead of being a failed row
+refine_on_capacity: true
 
 vary:
   # --- composition (Table 2: volume fractions from the constituent contents of this tissue source [42]

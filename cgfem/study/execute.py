@@ -62,29 +62,39 @@ class StudyRun:
 
 
 # ----------------------------------------------------------------------------------------- a case
-def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
+def run_case(case_dir: str, config_yaml: str, keep: bool = False, refine: bool = False) -> dict:
     """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
-    raises for a numerical or input problem: returns {status, reason, wall_s, outcomes} and writes
-    case_dir/case.json ({status, reason, wall_s})."""
+    raises for a numerical or input problem: returns {status, reason, wall_s, mesh_n_thickness,
+    outcomes} and writes case_dir/case.json ({status, reason, wall_s, mesh_n_thickness}).
+    `refine`: the study's refine_on_capacity (`cgfem.study.refine`)."""
     t0 = time.perf_counter()
     case_dir = Path(case_dir)
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
     (case_dir / "config.resolved.yaml").write_text(config_yaml, encoding="utf-8")
-    status, reason, tables = "done", "", None
+    status, reason, tables, n_thickness = "done", "", None, None
     try:
-        from cgfem.config import load_config
+        from cgfem.config import dump_config, load_config
         from cgfem.errors import CgfemError
         from cgfem.evaluation import evaluate, evaluate_run_folder
+        from cgfem.study.refine import evaluate_refined
 
         cfg = load_config(case_dir / "config.resolved.yaml")
+        n_thickness = cfg.mesh.n_thickness
+
+        def rerun(c):                      # a finer mesh: the case folder holds its run only
+            shutil.rmtree(case_dir)
+            case_dir.mkdir(parents=True)
+            (case_dir / "config.resolved.yaml").write_text(dump_config(c), encoding="utf-8")
+
         try:
             if keep:
-                r = evaluate_run_folder(cfg, case_dir)
+                r, cfg = evaluate_refined(cfg, lambda c: evaluate_run_folder(c, case_dir), refine, rerun)
             else:
-                r = evaluate(cfg)
+                r, cfg = evaluate_refined(cfg, evaluate, refine, rerun)
                 r.write_tables(case_dir / "tables")
+            n_thickness = cfg.mesh.n_thickness
             status, reason, tables = r.status, r.reason, r.tables
         except CgfemError as exc:
             status, reason = "failed", " ".join(str(exc).split())
@@ -95,7 +105,8 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
         tables = _keep_partial(exc, case_dir, keep)
     from cgfem.study.outcomes import outcomes_from_tables
 
-    info = {"status": status, "reason": reason, "wall_s": round(time.perf_counter() - t0, 3)}
+    info = {"status": status, "reason": reason, "wall_s": round(time.perf_counter() - t0, 3),
+            "mesh_n_thickness": n_thickness}
     tmp = case_dir / (CASE_JSON + ".tmp")
     tmp.write_text(json.dumps(info), encoding="utf-8")
     tmp.replace(case_dir / CASE_JSON)
@@ -169,7 +180,7 @@ class StudyRows:
         else:                                     # a text value (a damaged table read back): as it is
             values = tuple(values)
         fixed = {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-                 "wall_s": info["wall_s"]}
+                 "wall_s": info["wall_s"], "mesh_n_thickness": info.get("mesh_n_thickness")}
         self._rows[case.name] = (fixed, names, values)
 
     def __contains__(self, name) -> bool:
@@ -190,7 +201,7 @@ class StudyRows:
         from cgfem.study.outcomes import order_outcome_columns, split_outcome
 
         ordered = [self._rows[c.name] for c in study.cases if c.name in self._rows]
-        fixed_cols = ["case", *study.columns, "status", "reason", "wall_s"]
+        fixed_cols = ["case", *study.columns, "status", "reason", "wall_s", "mesh_n_thickness"]
         seen, first = set(), {}
         for _, names, _ in ordered:
             if id(names) not in seen:
@@ -360,7 +371,8 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: Stud
     futures = {}
     for case in todo:
         fut = client.submit(run_case, str((out_dir / CASES / case.name).resolve()), dump_config(case.cfg),
-                            keep_cases, key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
+                            keep_cases, study.spec.refine_on_capacity,
+                            key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
         futures[fut] = case
     n = len(todo)
     finished = done = bad = 0

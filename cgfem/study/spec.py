@@ -10,7 +10,8 @@ saltelli), ``samples`` (not for grid; for saltelli the N base samples, a power o
 N (2k + 2) cases for k sampled keys, no grid axes: see :mod:`cgfem.study.sensitivity`), ``seed``,
 ``vary`` (each ``key`` with ``values`` = a grid axis, or a ``distribution`` normal | lognormal |
 uniform with ``mean`` and ``cv`` or ``sd``, optional ``low``/``high`` truncation; uniform takes
-``low`` and ``high``), ``power`` (defaults of ``cgfem power``). A varied
+``low`` and ``high``), ``power`` (defaults of ``cgfem power``), ``refine_on_capacity`` (rerun a case
+stopped by a mesh verdict at the resolution the verdict names: :mod:`cgfem.study.refine`). A varied
 ``specimen.composition.<c>.volume_fraction`` must name the constituent that keeps the four fractions
 summing to 1 (``balance: water``).
 """
@@ -84,6 +85,10 @@ class StudySpec(_Strict):
     seed: int = Field(0, ge=0, description="seed of numpy.random.default_rng for the sampled values")
     vary: Annotated[list[VaryEntry], Field(strict=False, min_length=1)]
     power: PowerSpec = PowerSpec()
+    refine_on_capacity: bool = Field(
+        False, description="a case that stops because its mesh cannot carry a steady state the "
+                           "specimen has (reason 'day <d>: mesh: ...') is run again with the "
+                           "mesh.n_thickness the verdict names, instead of being a failed row")
 
 
 @dataclass
