@@ -7,8 +7,9 @@ Runs (folders under the output root, default results/paper):
 * ``permeation``      configs/paper_permeation.yaml grown to day 20 (the paper stopped converging on
                       day 14); postgrowth on days 6 and 12 from that run's checkpoints
 * ``shear``           configs/paper_shear.yaml, 12 days, postgrowth on days 6 and 12
-* ``day0_holmes_mow``  day 0 with the printed Eq. (6) on the paper mesh (no steady state exists
-                      there at 0.5 um/s)
+* ``day0_holmes_mow``  day 0 with the printed Eq. (6) on the paper mesh: the mesh verdict (the
+                      12-layer mesh carries at most 0.40 um/s, the specimen 0.54 um/s,
+                      mesh-converged; cgfem/protocol/capacity.py)
 * ``permeation_holmes_mow``, ``shear_holmes_mow``  both triggers with Eq. (6) on a column mesh fine
                       enough through the thickness (48 layers) to carry 0.5 um/s on day 0; the
                       confined specimen with the radius held is radially uniform, so a narrow radial
@@ -129,11 +130,17 @@ def run_paper(out_root: Path, configs_dir: Path = Path("configs"), quick: bool =
 
 def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
     """Largest steady flux of the bioreactor specimen on chosen days (from the checkpoints):
-    tables/capacity.csv with day, max_flux_um_per_s, pressure_at_max_MPa, limited_by."""
+    tables/capacity.csv with day, max_flux_um_per_s, pressure_at_max_MPa, limited_by (this mesh:
+    the pressure-controlled continuation, on the exact confined column of the laterally uniform
+    specimen) and, where the column is exact, the mesh-converged capacity of the specimen
+    (converged_flux_um_per_s, converged_layers, converged_change: the relative difference of the
+    two finest refinements; cgfem/protocol/capacity.py)."""
     from cgfem.config import load_config
     from cgfem.growth.params import growth_params_from_config
     from cgfem.io.tables import write_csv
+    from cgfem.protocol.capacity import capacity_convergence
     from cgfem.protocol.permeation import flux_capacity
+    from cgfem.protocol.predictor import column_for
     from cgfem.protocol.runner import checkpoint_path, load_checkpoint
     from cgfem.protocol.specimen import build_specimen
 
@@ -146,11 +153,22 @@ def capacity_table(run_dir: Path, days=None, log=print) -> list[dict]:
     rows = []
     for d in days:
         st = load_checkpoint(checkpoint_path(run_dir, d), sp.model.nel, sp.model.ndof)
-        fc = flux_capacity(sp, st.x, st.growth.mechanics(rho), 10.0e-3)
-        rows.append({"day": d, "max_flux_um_per_s": fc.max_flux_mm_per_s * 1e3,
-                     "pressure_at_max_MPa": fc.pressure_at_max_MPa, "limited_by": fc.reason})
+        gs = st.growth.mechanics(rho)
+        fc = flux_capacity(sp, st.x, gs, 10.0e-3)
+        row = {"day": d, "max_flux_um_per_s": fc.max_flux_mm_per_s * 1e3,
+               "pressure_at_max_MPa": fc.pressure_at_max_MPa, "limited_by": fc.reason,
+               "converged_flux_um_per_s": float("nan"), "converged_layers": 0,
+               "converged_change": float("nan")}
+        col = column_for(sp, gs)
+        uniform = None if col is None else col.uniform(st.x)
+        if uniform is not None:
+            conv = capacity_convergence(col, uniform[0], cfg.protocol.permeation.velocity_um_per_s * 1e-3)
+            row.update(converged_flux_um_per_s=conv.converged * 1e3, converged_layers=conv.layers,
+                       converged_change=conv.change)
+        rows.append(row)
         log(f"   day {d}: largest steady flux {fc.max_flux_mm_per_s * 1e3:.3f} um/s "
-            f"at {fc.pressure_at_max_MPa:.3f} MPa ({fc.reason})")
+            f"at {fc.pressure_at_max_MPa:.3f} MPa ({fc.reason}); mesh-converged "
+            f"{row['converged_flux_um_per_s']:.3f} um/s ({row['converged_layers']} layers)")
         write_csv(run_dir / "tables" / "capacity.csv", rows)
     return rows
 

@@ -142,8 +142,12 @@ def measures(R: Runs, suffix: str = "", D: int = 12) -> dict:
         m["last_steady_day"] = last if status != "done" else f">= {last} (no failure up to day {last})"
     cap = R.t("permeation" + suffix, "capacity")
     if cap is not None and len(cap):
-        m["capacity"] = "; ".join(f"day {int(r.day)}: {r.max_flux_um_per_s:.2f} um/s"
-                                  for r in cap.itertuples())
+        def _cap(r):
+            conv = getattr(r, "converged_flux_um_per_s", math.nan)
+            tail = f" (mesh-converged {conv:.2f})" if math.isfinite(conv) else ""
+            return f"day {int(r.day)}: {r.max_flux_um_per_s:.2f} um/s{tail}"
+
+        m["capacity"] = "; ".join(_cap(r) for r in cap.itertuples())
     tr = R.t("day0_transient" + suffix, "daily")
     st = R.t("day0" + suffix, "daily")
     m["dp0_steady"] = _val(st, 0, "pressure_drop_MPa")
@@ -216,11 +220,13 @@ NOTES = {
                       "stimulated on 5 of 12 days (literature choice 17)",
     "DS_col_per_wwi": "at most +1.4 % with 3 stimulated rows every day (literature choice 17)",
     "lift_shear": "mesh-dependent: 12 x 6 mesh 39.7 um, 12 x 26 mesh 45.9 um",
-    "last_steady_day": "exponential law: no failure to day 20; with Eq. 6 (48-layer column) the "
-                       "steady state is lost on day 2",
-    "capacity": "pressure-controlled continuation on the checkpoints: the flux the grown specimen "
-                "can carry rises (H_A at 30 % rises 0.49 -> 0.82 MPa while k0 falls 14 %), so the "
-                "paper's day-14 divergence is not a loss of the steady state in this model",
+    "last_steady_day": "exponential law: no failure to day 20; with Eq. 6 the 48-layer column "
+                       "mesh cannot carry 0.5 um/s on day 2, the specimen can (mesh verdict: "
+                       "0.497 um/s on this mesh, 0.52 um/s mesh-converged)",
+    "capacity": "pressure-controlled continuation on the checkpoints (this mesh; mesh-converged on "
+                "refined confined columns): the flux the grown specimen can carry rises (H_A at 30 % "
+                "rises 0.49 -> 0.82 MPa while k0 falls 14 %), so the paper's day-14 divergence is "
+                "not a loss of the steady state in this model",
 }
 
 
@@ -252,7 +258,8 @@ def _why_missing(R: Runs, key: str, suffix: str):
     if info.get("status") == "numerical_failure":
         msg = info.get("failure") or ""
         day = len(info.get("days_completed", []))
-        what = "no steady state" if "steady state" in msg else "stopped"
+        what = ("mesh limit" if ": mesh: " in msg else "no steady state" if "steady state" in msg
+                else "stopped")
         return f"{what} on day {day}"
     return None
 

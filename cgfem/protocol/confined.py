@@ -78,17 +78,18 @@ def drained_equilibrium(sp, x, gs, *, platen_from: float, platen_to: float, name
 
 
 def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, progress=None,
-                    predictor: bool = True):
+                    predictor: bool = True, warm=None):
     """`cgfem.protocol.permeation.permeate_steady` (same arguments and result). On the column:
-    the steady state by inflow continuation; if there is none, the column's pressure-controlled
-    branch decides (a steady state on it at the target inflow, or the verdict of
-    `cgfem.protocol.capacity.steady_state_verdict`)."""
+    Newton at the full inflow from `warm` = (yesterday's steady state, yesterday's drained state)
+    at the same inflow if given, else the steady state by inflow continuation; if there is none,
+    the column's pressure-controlled branch decides (a steady state on it at the target inflow,
+    or the verdict of `cgfem.protocol.capacity.steady_state_verdict`)."""
     t0 = time.perf_counter()
     col = column_for(sp, gs) if predictor else None
     v = velocity_mm_per_s
     if col is not None:
         uz, p = col.restrict(x)
-        out = _warm_steady(sp, col, uz, v)
+        out = None if warm is None else _warm_steady(col, uz, v, *warm)
         if out is None:
             out = col.steady_state(uz, p, v)
         extra = dict(route="column", predictor="column", velocity_fraction_reached=1.0)
@@ -110,21 +111,18 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
             if xn is not None:
                 if progress is not None:
                     progress(1.0, NewtonResult(True, out[2]))
-                sp.__dict__["_column_warm"] = (col.n, v, uz, out[0], out[1])
                 return xn, _pm.StepStats("permeation_steady", True, 1, out[2], 0,
                                          time.perf_counter() - t0, extra)
     return _pm.permeate_steady(sp, x, gs, v, current_area=current_area, progress=progress,
                                predictor=predictor)
 
 
-def _warm_steady(sp, col, uz, v):
-    """Newton at the full inflow from the last column steady state of the specimen at the same
-    inflow, moved by the change of the drained state (the steady state moves little from one day
-    to the next); None when there is none or Newton does not converge from it."""
-    warm = sp.__dict__.get("_column_warm")
-    if warm is None or warm[0] != col.n or warm[1] != v:
-        return None
-    _, _, uz_prev, uz_s, p_s = warm
+def _warm_steady(col, uz, v, x_warm, x_warm_base):
+    """Newton at the full inflow v from the steady state x_warm of the day before (at the same
+    inflow), moved by the change of the drained state since x_warm_base (the steady state moves
+    little from one day to the next); None when Newton does not converge from it."""
+    uz_prev = col.restrict(x_warm_base)[0]
+    uz_s, p_s = col.restrict(x_warm)
     start = uz + (uz_s - uz_prev)
     start[0] = 0.0
     y, its, _ = col._solve(col._y(start, p_s), "permeation", v, 0.0, 1.0, None, *col._scales(v, 1.0))

@@ -299,14 +299,18 @@ class Column:
             pat = _PATTERNS[(self.n, mode)] = (free, valid, flat, free % 2 == 1)
         return pat
 
-    def _solve(self, y, mode, v, c_m, s, lam_n, force, flow, max_iter=30):
+    def _solve(self, y, mode, v, c_m, s, lam_n, force, flow, max_iter=None):
         """Newton with a backtracking line search on the free unknowns of `mode` from the
         interleaved state y (its fixed entries are the prescribed values). Converged: the largest
         free residual of each field below 1e-13 of its scale (the given one or the largest term,
         axial stress or Darcy flux, if larger; times n / 12 on fine columns, where the pressure
         differences of thin layers lose digits), or below 1e-10 when no step reduces it further
-        (round-off). Returns (y, iterations, "") or (None, iterations, reason)."""
+        (round-off). `max_iter`: the specimen's `solver.newton.max_iter` (30 without a
+        specimen). Returns (y, iterations, "") or (None, iterations, reason)."""
         from scipy.linalg import solve_banded
+
+        if max_iter is None:
+            max_iter = self.sp.newton_opts.max_iter if self.sp is not None else 30
 
         free, valid, flat, is_p = self._pattern(mode)
         nf = free.size

@@ -136,8 +136,9 @@ def permeation_day(ctx: RunContext, state: DayState, warm: np.ndarray | None):
     if warm is not None and (state.day == 0
                              or velocity_um_per_s(ctx.cfg, state.day - 1) != velocity_um_per_s(ctx.cfg, state.day)):
         warm = None        # yesterday's steady state is a Newton start only at the same velocity
-    if warm is not None and route_applies(sp, gs):
-        warm = None        # solved on the confined column (cgfem/protocol/confined.py)
+    if route_applies(sp, gs):      # solved on the confined column (cgfem/protocol/confined.py)
+        return permeate_steady(sp, state.x, gs, v, current_area=current, progress=report,
+                               warm=None if warm is None else (warm, ctx._warm_base))
     if warm is not None:
         # the steady state moves little from one day to the next: try Newton from yesterday's
         from cgfem.solver.newton import newton
