@@ -6,11 +6,11 @@ For each disk, on day 0 in the bioreactor (precompressed to 0.25 mm): the larges
 (um/s) of the confined column of the 12-layer mesh cut into m = 1, 2, 4, 8 sublayers per layer (12,
 24, 48, 96 layers: on day 0 the exact column of a 12 m-layer mesh) and the mesh-converged value
 (`cgfem.protocol.capacity.capacity_convergence`: refined until two successive refinements agree to
-0.5 %), against two independent references built from tests/reference (nothing from cgfem): the
-discrete 1D model of the same cells (the equations the linear elements reduce to in 1D, marched
-element by element from the drain as in tests/reference/dayloop.solve_discrete, its capacity the
-largest flux for which the marched column can fit the platen height) at 12 and 48 layers, and the
-exact continuum capacity (tests/reference/oned.max_steady_velocity).
+0.5 %), against two independent references of tests/reference (nothing from cgfem): the discrete
+1D model of the same cells (tests/reference/dayloop.discrete_capacity: the equations the linear
+elements reduce to in 1D, marched element by element from the drain, its capacity the largest flux
+for which the marched column fits the platen height) at 12 and 48 layers, and the exact continuum
+capacity (tests/reference/oned.max_steady_velocity).
 
 Disks: the paper's day-0 disk with the exponential law and with the printed Eq. (6) (holmes_mow),
 a soft/impermeable draw of configs/study_stress_shear.yaml (the shipped shear tissue with every
@@ -32,73 +32,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 H_PLATEN, H0 = 0.25, 0.29
-
-
-# ------------------------------------------------------------------ the independent discrete model
-def _march(rows, h, v, C):
-    """Per element (drain first): T(lam) - C - p - v lam h / (2 k(lam)) = 0, p += v lam h / k;
-    returns the current height sum lam h, or None if an element has no admissible root."""
-    from scipy.optimize import brentq
-
-    p, height = 0.0, 0.0
-    for r in rows:
-        lo = r.lam_min * (1.0 + 1e-12)
-
-        def f(x):
-            return r.Tzz(x) - C - p - 0.5 * v * x * h / r.k(x)
-
-        if not f(lo) < 0.0:
-            return None
-        hi = 1.5
-        while f(hi) < 0.0:
-            hi *= 2.0
-        x = brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
-        p += v * x * h / r.k(x)
-        height += x * h
-    return height
-
-
-def _min_height(rows, h, v):
-    """The smallest current height of the discrete column at flux v over the uniform stresses C
-    for which it exists (a steady state at platen height h exists iff this is <= h)."""
-    from scipy.optimize import minimize_scalar
-
-    C_hi = max(r.Tzz(H_PLATEN / H0) for r in rows) + 0.05
-    lo = C_hi - 0.05
-    while _march(rows, h, v, lo) is not None:
-        lo -= 0.05 + abs(lo)
-        if lo < -1e3:
-            break
-    a, b = lo, C_hi
-    for _ in range(80):                       # the admissible limit: bisection
-        mid = 0.5 * (a + b)
-        if _march(rows, h, v, mid) is None:
-            a = mid
-        else:
-            b = mid
-    C_min = b
-    res = minimize_scalar(lambda C: _march(rows, h, v, C) or math.inf, bounds=(C_min, C_hi),
-                          method="bounded", options={"xatol": 1e-12})
-    return min(res.fun, _march(rows, h, v, C_min))
-
-
-def discrete_capacity(material, n_layers):
-    from reference import oned
-
-    rows = oned.make_rows(oned.day0_rows(n_layers, material), material)
-    h = H0 / n_layers
-    lo, hi = 1e-6, 1e-3
-    while _min_height(rows, h, hi) <= H_PLATEN:
-        hi *= 2.0
-    for _ in range(40):
-        mid = math.sqrt(lo * hi)
-        if _min_height(rows, h, mid) <= H_PLATEN:
-            lo = mid
-        else:
-            hi = mid
-        if hi / lo - 1.0 < 1e-6:
-            break
-    return lo
 
 
 # ------------------------------------------------------------------ cgfem
@@ -155,6 +88,7 @@ def main() -> None:
     ap.add_argument("--markdown", action="store_true", help="print the docs/theory.md table")
     args = ap.parse_args()
     from reference import oned
+    from reference.dayloop import discrete_capacity
 
     rows = []
     for name, cfg in disks(args.hostile_case):
@@ -162,7 +96,7 @@ def main() -> None:
         conv = cgfem_levels(cfg)
         t_cgfem = time.perf_counter() - t0
         mat = material_1d(cfg)
-        d12, d48 = discrete_capacity(mat, 12), discrete_capacity(mat, 48)
+        d12, d48 = (discrete_capacity(oned.day0_rows(n, mat), H_PLATEN, H0, mat) for n in (12, 48))
         exact = oned.max_steady_velocity(material=mat, n_layers=12)
         lv = {layers: cap for _, layers, cap, _ in conv.levels}
         rows.append((name, [lv.get(n, math.nan) for n in (12, 24, 48, 96)], conv, d12, d48, exact,

@@ -245,17 +245,29 @@ def _day0(law="exponential", n=12, **material):
     return sp, gs, x
 
 
-def test_column_capacity_equals_the_model_continuation():
-    """Eq. (6) on day 0: the flux peaks (the drain-side pores throttle the flow); the column's
-    pressure-controlled continuation finds the peak of the model's, to the peak resolution."""
-    sp, gs, x = _day0("holmes_mow", n=6)
+@pytest.mark.parametrize("law", ["exponential", "holmes_mow"])
+def test_column_capacity_equals_the_discrete_1d_capacity(law):
+    """The column's pressure-controlled continuation on a 6-layer day-0 disk against the largest
+    steady flux of the independent discrete 1D model of the same cells
+    (tests/reference/dayloop.discrete_capacity): the fold of the flux with Eq. (6), the closing of
+    the drain-side pores with the exponential law. The model's own continuation (the reference path)
+    lands below it: it refines only on the high-pressure side of its best point and stops at the
+    first fall of the flux (with the exponential law on 6 layers a local peak at 0.52 um/s, the
+    capacity 1.50 um/s where the pores close)."""
+    from reference.dayloop import discrete_capacity
+
+    sp, gs, x = _day0(law, n=6)
     with route(True):
         fc = pm.flux_capacity(sp, x, gs, 10e-3)
     with route(False):
         ref = pm.flux_capacity(sp, x, gs, 10e-3)
-    assert "decreases" in fc.reason and "decreases" in ref.reason
-    assert math.isclose(fc.max_flux_mm_per_s, ref.max_flux_mm_per_s, rel_tol=2e-5)
-    assert math.isclose(fc.pressure_at_max_MPa, ref.pressure_at_max_MPa, rel_tol=0.02)
+    mat = Material1D(law=law)
+    exact = discrete_capacity(oned.day0_rows(6, mat), 0.25, 0.29, mat)
+    assert math.isclose(fc.max_flux_mm_per_s, exact, rel_tol=1e-5), (fc.max_flux_mm_per_s, exact)
+    assert ("decreases" if law == "holmes_mow" else "pores close") in fc.reason
+    assert ref.max_flux_mm_per_s <= fc.max_flux_mm_per_s * (1 + 1e-9)
+    if law == "holmes_mow":
+        assert ref.max_flux_mm_per_s >= 0.98 * fc.max_flux_mm_per_s
 
 
 @pytest.mark.parametrize("law", ["exponential", "holmes_mow"])

@@ -440,20 +440,24 @@ class Column:
         _, _, k, _, ok = self._material(lam)
         return float(k[-1] * (p[-1] - p[-2]) / (lam[-1] * self.h[-1]))
 
-    def pressure_trace(self, uz, v_target, dp0=0.05, dp_max=20.0, v_scale=None, p_rtol=1e-4):
+    def pressure_trace(self, uz, v_target, dp0=0.05, dp_max=20.0, v_scale=None, p_rtol=1e-5):
         """The pressure-controlled continuation of `cgfem.protocol.permeation.flux_capacity` on
         the column, from the drained state u_z (p = 0): the supply pressure rises from 0 (steps
         grown 1.5x after a success, halved after a failure, each solve started from the secant
-        extrapolation of the last two states), stopping at the target inflow `v_target` (mm/s;
-        math.inf: none), past the peak of the flux (refined around it to 0.05 dp0), where the
-        drain-side pores close or Newton fails (pressure resolved to `p_rtol`), or at dp_max.
-        `v_scale`: the flow scale of the convergence test (default v_target). Returns (max_flux,
-        pressure_at_max, reason, curve, (u_z, p) at the peak)."""
+        extrapolation of the last two states) until the target inflow `v_target` (mm/s; math.inf:
+        none) is reached, the drain-side pores close or Newton fails (the pressure resolved to
+        `p_rtol`), or dp_max. The flux need not rise monotonically with the pressure (a discrete
+        column may have a local peak and rise again), so the trace goes on past a fall of the flux;
+        the largest flux, where it is a peak, is then located by golden-section search between
+        its neighbours (to `p_rtol` of its pressure). `v_scale`: the flow scale of the convergence
+        test (default v_target). Returns (max_flux, pressure_at_max, reason, curve, (u_z, p) at
+        the maximum)."""
         state = (np.array(uz, float), np.zeros(self.n + 1))
         flow = self._scales(v_target if v_scale is None else v_scale, 1.0)[1]
         P, dP = 0.0, dp0
         curve = [(0.0, 0.0)]
         best, s_best = (0.0, 0.0), state
+        before_best, after_best = 0.0, None        # the pressures beside the best point
         prev = None                                # (P, state) before the current one on the path
         reason = "pressure limit reached"
         while P < dp_max:
@@ -479,18 +483,50 @@ class Column:
             q = self.inflow(*state)
             curve.append((P, q))
             if q > best[0]:
+                before_best, after_best = best[1] if after_best is None else prev[0], None
                 best, s_best = (q, P), state
+            elif after_best is None:
+                after_best = P
             if q >= v_target:
                 reason = "target flux reached"
                 break
-            if q < best[0]:
-                if dP < 0.05 * dp0:
-                    reason = "the flux decreases with pressure beyond this point"
-                    break
-                state, P, dP, prev = s_best, best[1], 0.25 * dP, None   # refine around the peak
-                continue
             dP *= 1.5
+        if after_best is not None and best[0] > 0.0 and reason != "target flux reached":
+            best, s_best = self._peak(before_best, best, s_best, after_best, flow, p_rtol, curve)
+            reason = "the flux decreases with pressure beyond this point"
         return best[0], best[1], reason, curve, s_best
+
+    def _peak(self, left, best, s_best, right, flow, p_rtol, curve):
+        """Golden-section search of the flux peak bracketed by the pressures left < best[1] < right
+        (flux best[0] above both ends); each solve starts from the best state so far."""
+        g = 0.5 * (np.sqrt(5.0) - 1.0)
+        a, b = left, right
+        pts = {best[1]: (best[0], s_best)}
+
+        def at(P):
+            P = float(P)
+            if P not in pts:
+                out = self.pressure_state(*s_best, P, flow)
+                if out[0] is None:
+                    pts[P] = (-np.inf, None)
+                else:
+                    pts[P] = (self.inflow(*out[:2]), out[:2])
+                    curve.append((P, pts[P][0]))
+            return pts[P][0]
+
+        c, d = float(b - g * (b - a)), float(a + g * (b - a))
+        while b - a > p_rtol * max(best[1], 1e-12):
+            if at(c) >= at(d):
+                b, d = d, c
+                c = float(b - g * (b - a))
+            else:
+                a, c = c, d
+                d = float(a + g * (b - a))
+            for P, (q, st) in pts.items():
+                if st is not None and q > best[0]:
+                    best, s_best = (q, P), st
+        curve.sort()
+        return best, s_best
 
     # ------------------------------------------------------------------ the model's state vectors
     def steady(self, x, v):

@@ -28,8 +28,8 @@ from scipy.optimize import brentq, fsolve
 from . import oned
 from .material_1d import Material1D
 
-__all__ = ["Day1D", "schedule_loop_1d", "solve_discrete", "stress_free_stretch", "feedback_masses",
-           "remodeled"]
+__all__ = ["Day1D", "schedule_loop_1d", "solve_discrete", "discrete_capacity", "stress_free_stretch",
+           "feedback_masses", "remodeled"]
 
 
 def solve_discrete(v, rows, h, H0):
@@ -64,6 +64,68 @@ def solve_discrete(v, rows, h, H0):
     tres = np.array([abs(r.Trr(x) - r.Tzz(x)) for r, x in zip(rows, lam)])
     return dict(C=C, dp=dp, lam=lam, p_mid=pm, z_mid=0.5 * (zb[:-1] + zb[1:]), tresca=tres,
                 supply_stress=C + dp)
+
+
+def _march_height(rows, dZ, v, C):
+    """The element march of `solve_discrete` at uniform total stress C: the current height
+    sum lam_e dZ, or None if an element has no admissible stretch (its pores would close)."""
+    p, height = 0.0, 0.0
+    for r in rows:
+        lo = r.lam_min * (1.0 + 1e-12)
+
+        def f(x, r=r, p=p):
+            return r.Tzz(x) - C - p - 0.5 * v * x * dZ / r.k(x)
+
+        if not f(lo) < 0.0:
+            return None
+        hi = 1.5
+        while f(hi) < 0.0:
+            hi *= 2.0
+        x = brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
+        p += v * x * dZ / r.k(x)
+        height += x * dZ
+    return height
+
+
+def _min_height(rows, dZ, v, h_platen, H0):
+    """The smallest height of the discrete column at flux v over the stresses C where the march
+    exists: a steady state at platen height h exists iff it is <= h (the height is continuous in C
+    and exceeds h for large C)."""
+    from scipy.optimize import minimize_scalar
+
+    c_hi = max(r.Tzz(h_platen / H0) for r in rows) + 0.05
+    lo = c_hi - 0.05
+    while _march_height(rows, dZ, v, lo) is not None and lo > -1e3:
+        lo -= 0.05 + abs(lo)
+    a, b = lo, c_hi
+    for _ in range(80):                              # the admissible limit, by bisection
+        mid = 0.5 * (a + b)
+        if _march_height(rows, dZ, v, mid) is None:
+            a = mid
+        else:
+            b = mid
+    res = minimize_scalar(lambda C: _march_height(rows, dZ, v, C) or np.inf, bounds=(b, c_hi),
+                          method="bounded", options={"xatol": 1e-12})
+    return min(res.fun, _march_height(rows, dZ, v, b))
+
+
+def discrete_capacity(rows, h_platen, H0, material=None, rtol=1e-7):
+    """Largest flux (mm/s) with a steady state of the discrete 1D equations of `solve_discrete`
+    (equal rows of thickness H0/n, drain first, platen at h_platen): bisection on the flux of the
+    existence test `_min_height <= h_platen`. Covers both limits, the fold of the flux (the
+    throttling drain layer) and the closing of the drain-side pores."""
+    rows = oned.make_rows(rows, material)
+    dZ = H0 / len(rows)
+    lo, hi = 1e-6, 1e-3
+    while _min_height(rows, dZ, hi, h_platen, H0) <= h_platen:
+        lo, hi = hi, 2.0 * hi
+    while hi / lo - 1.0 > rtol:
+        mid = np.sqrt(lo * hi)
+        if _min_height(rows, dZ, mid, h_platen, H0) <= h_platen:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 @dataclass
