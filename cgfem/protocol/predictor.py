@@ -338,7 +338,8 @@ class Column:
             if m0 <= tol:
                 return y, it, ""
             if it >= 8 and m0 > 1e-3 * hist[-6]:
-                return None, it, "stagnation"        # not converging (e.g. beyond a fold in the flux)
+                # not converging (e.g. beyond a fold in the flux), or at the round-off floor
+                return (y, it, "") if m0 <= floor else (None, it, "stagnation")
             ab = np.bincount(flat, weights=Ke.reshape(-1)[valid],
                              minlength=(2 * _BAND + 1) * nf).reshape(2 * _BAND + 1, nf)
             try:
@@ -473,7 +474,9 @@ class Column:
                 out = self.pressure_state(*state, P1, flow)
             if out[0] is None:
                 if dP < max(1e-4 * dp0, p_rtol * P):
-                    reason = ("the drain-side pores close" if out[1] == "pore_collapse"
+                    # the last state's tightest pores within 0.1 % of closing: the pore limit
+                    closing = (self.stretch(state[0]) / self.phi).min() < 1.001
+                    reason = ("the drain-side pores close" if out[1] == "pore_collapse" or closing
                               else f"pressure continuation stopped ({out[1]})")
                     break
                 dP *= 0.5
