@@ -7,6 +7,9 @@ One 8-case study of small axisymmetric disks (a grid of velocity x alpha1) is ru
   reschedules the case, which reruns from scratch in a clean folder; the same table;
 * with `--workers 2` killed (SIGKILL of the `cgfem study` process) mid-study: its Dask workers die with
   it, the folder lock does not outlive it, `--resume` runs the unfinished cases; the same table;
+* run_case twice on one case at the same time (as after a kill of the study process on a cluster,
+  whose running tasks go on): the second attempt waits for the first, reruns from scratch if it was
+  killed, takes its result if it finished;
 * with `--scheduler` against examples/start_cluster.py (the Slurm recipe of docs/guide-study.md) run
   with dask-jobqueue's local job cluster: the same table, and closing the script ends its jobs.
 "The same table" is study.csv equal in every column but `wall_s`. Every subprocess has a timeout and
@@ -97,8 +100,13 @@ def _same_table(out: Path, reference: pd.DataFrame) -> None:
     assert list(table.columns) == list(reference.columns)
     keep = [c for c in table.columns if c != "wall_s"]
     pd.testing.assert_frame_equal(table[keep], reference[keep], check_exact=True)
-    for case in (out / "cases").iterdir():          # every case folder is a clean finished one
+    cases = sorted((out / "cases").glob("case_*"))
+    assert len(cases) == N_CASES
+    for case in cases:                              # every case folder is a clean finished one
         assert sorted(p.name for p in case.iterdir()) == CASE_FILES, case
+    # beside them only their lock files (run_case holds one while it runs a case)
+    assert {p.name for p in (out / "cases").iterdir()} - {c.name for c in cases} <= \
+        {f".{c.name}.lock" for c in cases}
 
 
 def _until(condition, what: str, timeout: float = TIMEOUT_S, every: float = 0.02):
@@ -293,3 +301,63 @@ def test_the_shipped_cluster_script_with_a_local_job_cluster(procs, reference):
     os.kill(cluster.pid, signal.SIGTERM)
     assert cluster.wait(TIMEOUT_S) == 0, procs.log(cluster)
     _until(lambda: not _alive(jobs), "end of the jobs", 60, 0.1)
+
+
+def test_a_second_attempt_at_a_case_waits_for_the_first(procs):
+    """run_case holds the case's lock file while it runs. A second attempt (here in a thread of this
+    process) waits while another process holds it: it touches nothing; when the holder is killed it
+    reruns the case from scratch (the half-written folder cleaned); when the holder finished the case
+    with the same config it returns that result and leaves the folder as it is."""
+    import json
+    import threading
+
+    from cgfem.config import dump_config
+    from cgfem.study.execute import run_case
+    from cgfem.study.spec import load_study
+
+    case = load_study(_study_file(procs.folder, "faults_lock")).cases[0]
+    config = dump_config(case.cfg)
+    case_dir = procs.folder / "lock" / "cases" / case.name
+    case_dir.mkdir(parents=True)
+    lock = case_dir.parent / f".{case.name}.lock"
+    holder = ("import sys, time\nfrom cgfem.io.lock import wait_lock\nwith wait_lock(sys.argv[1]):\n"
+              "    print('locked', flush=True)\n    time.sleep(600)\n")
+
+    def attempt(result):
+        thread = threading.Thread(target=lambda: result.update(run_case(str(case_dir), config)), daemon=True)
+        thread.start()
+        return thread
+
+    def hold(name):
+        proc = procs.start(name, [sys.executable, "-c", holder, str(lock)])
+        _until(lambda: "locked" in (procs.folder / f"{name}.out").read_text() or proc.poll() is not None,
+               "lock holder", 60, 0.05)
+        assert proc.poll() is None, procs.log(proc)
+        return proc
+
+    # 1. the first attempt is killed mid-case: the second waits, then starts from scratch
+    first = hold("holder1")
+    (case_dir / "half_written.marker").write_text("the first attempt's\n")
+    second: dict = {}
+    thread = attempt(second)
+    time.sleep(1.5)
+    assert thread.is_alive() and (case_dir / "half_written.marker").exists()      # waiting, nothing touched
+    first.kill()
+    thread.join(TIMEOUT_S)
+    assert not thread.is_alive() and second["status"] == "done"
+    assert sorted(p.name for p in case_dir.iterdir()) == CASE_FILES
+    # 2. the first attempt finishes the case (same config) while the second waits: its result is taken
+    first = hold("holder2")
+    (case_dir / "case.json").write_text(json.dumps({**{k: second[k] for k in ("status", "reason")}, "wall_s": 123.0}))
+    finished = {p: p.stat().st_mtime_ns for p in case_dir.rglob("*")}
+    third: dict = {}
+    thread = attempt(third)
+    time.sleep(1.5)
+    assert thread.is_alive()
+    first.kill()
+    thread.join(TIMEOUT_S)
+    assert not thread.is_alive()
+    assert third["wall_s"] == 123.0 and third["status"] == "done"
+    # the outcomes read back from the tables (study.csv's 10 significant digits)
+    assert third["outcomes"] == {k: float(f"{v:.10g}") for k, v in second["outcomes"].items()}
+    assert {p: p.stat().st_mtime_ns for p in case_dir.rglob("*")} == finished

@@ -20,6 +20,9 @@ Usage (also for a study folder)::
     hold_lock(folder, "study folder")                   # held until the process ends (or release_lock);
                                                         # a second call in the same process is a no-op
 
+    with wait_lock(path):                               # waits while another process holds the lock
+        ...                                             # file `path` (e.g. one case of a study)
+
 The folder must exist (create it first; creating an empty folder writes nothing a second process
 could trip over). The lock file is left in place on release; it is empty of meaning once no process
 holds the lock. Deleting the folder's *contents* while holding the lock must spare ``LOCK_NAME``
@@ -34,11 +37,12 @@ import os
 import socket
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from cgfem.errors import InputError
 
-__all__ = ["LOCK_NAME", "FolderLock", "hold_lock", "lock_holder", "release_lock"]
+__all__ = ["LOCK_NAME", "FolderLock", "hold_lock", "lock_holder", "release_lock", "wait_lock"]
 
 LOCK_NAME = ".cgfem.lock"
 
@@ -62,6 +66,14 @@ def _try_lock(fd: int) -> bool:
     except OSError:  # pragma: no cover
         return False
     return True  # pragma: no cover
+
+
+def _lock_waiting(fd: int) -> None:
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        return
+    while not _try_lock(fd):  # pragma: no cover
+        time.sleep(0.2)
 
 
 def _unlock(fd: int) -> None:
@@ -167,3 +179,19 @@ def release_lock(folder: str | Path) -> None:
     lock = _HELD.pop(Path(folder).resolve(), None)
     if lock is not None:
         lock.release()
+
+
+@contextmanager
+def wait_lock(path: str | Path):
+    """Hold an exclusive lock on the file `path` (created if missing, left in place) for the block,
+    waiting as long as another process holds it. As for :class:`FolderLock`, the OS drops the lock
+    when its holder ends in any way, so a killed holder never makes the next one wait."""
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        _lock_waiting(fd)
+        try:
+            yield
+        finally:
+            _unlock(fd)
+    finally:
+        os.close(fd)

@@ -65,9 +65,34 @@ class StudyRun:
 def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
     """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
     raises for a numerical or input problem: returns {status, reason, wall_s, outcomes} and writes
-    case_dir/case.json ({status, reason, wall_s})."""
-    t0 = time.perf_counter()
+    case_dir/case.json ({status, reason, wall_s}).
+
+    One attempt at a case at a time: an attempt holds the lock file ``.case_NNNN.lock`` beside the
+    folder while it runs. Dask cannot stop a running task, so after the study process is killed the
+    cases that were running on a cluster's workers go on; a `--resume` that submits such a case
+    again waits for that attempt and takes its result if it finished the same config."""
+    from cgfem.io.lock import wait_lock
+
     case_dir = Path(case_dir)
+    case_dir.parent.mkdir(parents=True, exist_ok=True)
+    with wait_lock(case_dir.parent / f".{case_dir.name}.lock"):
+        info = _finished(case_dir)
+        if info is not None and _same_text(case_dir / "config.resolved.yaml", config_yaml):
+            from cgfem.study.outcomes import case_outcomes
+
+            return {**info, "outcomes": case_outcomes(case_dir)}
+        return _run_case(case_dir, config_yaml, keep)
+
+
+def _same_text(path: Path, text: str) -> bool:
+    try:
+        return path.read_text(encoding="utf-8") == text
+    except OSError:
+        return False
+
+
+def _run_case(case_dir: Path, config_yaml: str, keep: bool) -> dict:
+    t0 = time.perf_counter()
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
