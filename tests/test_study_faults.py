@@ -280,17 +280,27 @@ def test_a_killed_study_resumes_to_the_same_table(procs, reference):
 def test_the_shipped_cluster_script_with_a_local_job_cluster(procs, reference):
     """examples/start_cluster.py with dask_jobqueue.local.LocalCluster (workers started from the job
     script, as SLURMCluster submits it) on a free port with this environment: `cgfem study
-    --scheduler` on it gives the local table; SIGTERM closes the cluster and ends every job."""
-    cluster = procs.start("start_cluster", [sys.executable, str(ROOT / "examples" / "start_cluster.py"),
-                                            "--cluster", "dask_jobqueue.local.LocalCluster", "--port", "0",
-                                            "--interface", "lo", "--venv", sys.prefix, "--jobs", "2",
-                                            "--wait", str(2 * TIMEOUT_S)])
-    stdout = procs.folder / "start_cluster.out"
-    _until(lambda: stdout.read_text().strip() or cluster.poll() is not None, "scheduler address", 120, 0.1)
-    assert cluster.poll() is None, procs.log(cluster)
-    address = stdout.read_text().split()[0]
-    assert address.startswith("tcp://127.0.0.1:"), address
-    assert "env OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1" in procs.log(cluster)   # the job script
+    --scheduler` on it gives the local table; SIGTERM closes the cluster and ends every job; with
+    --wait the script closes the cluster by itself."""
+    import socket
+
+    def script(name, *args):
+        with socket.socket() as s:              # a free port (the script binds it a moment later)
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        proc = procs.start(name, [sys.executable, str(ROOT / "examples" / "start_cluster.py"), "--cluster",
+                                  "dask_jobqueue.local.LocalCluster", "--port", str(port), "--interface", "lo",
+                                  "--venv", sys.prefix, *args])
+        stdout = procs.folder / f"{name}.out"
+        _until(lambda: stdout.read_text().strip() or proc.poll() is not None, "scheduler address", 120, 0.1)
+        assert proc.poll() is None, procs.log(proc)
+        assert stdout.read_text().split()[0] == f"tcp://127.0.0.1:{port}"
+        return proc, f"tcp://127.0.0.1:{port}"
+
+    cluster, address = script("start_cluster", "--jobs", "2", "--wait", str(2 * TIMEOUT_S))
+    # the job script: the worker command with its environment, this venv's python
+    assert (f"env OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1 {sys.prefix}/bin/python -m "
+            f"distributed.cli.dask_worker {address}") in procs.log(cluster)
     out = procs.folder / "jobqueue"
     res = _cgfem(procs, "jobqueue_study", "study", str(_study_file(procs.folder, "faults_jobs")), "--out", str(out),
                  "--scheduler", address)
@@ -301,6 +311,9 @@ def test_the_shipped_cluster_script_with_a_local_job_cluster(procs, reference):
     os.kill(cluster.pid, signal.SIGTERM)
     assert cluster.wait(TIMEOUT_S) == 0, procs.log(cluster)
     _until(lambda: not _alive(jobs), "end of the jobs", 60, 0.1)
+    # --wait: the cluster is closed after that many seconds
+    short, _ = script("start_cluster_wait", "--jobs", "0", "--wait", "1")
+    assert short.wait(120) == 0, procs.log(short)
 
 
 def test_a_second_attempt_at_a_case_waits_for_the_first(procs):
