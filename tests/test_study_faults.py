@@ -10,7 +10,7 @@ One 8-case study of small axisymmetric disks (a grid of velocity x alpha1) is ru
 * run_case twice on one case at the same time (as after a kill of the study process on a cluster,
   whose running tasks go on): the second attempt waits for the first, reruns from scratch if it was
   killed, takes its result if it finished;
-* with `--scheduler` against examples/start_cluster.py (the Slurm recipe of docs/guide-study.md) run
+* with `--scheduler` against configs/cluster/start_cluster.py (the Slurm recipe of docs/guide-study.md) run
   with dask-jobqueue's local job cluster: the same table, and closing the script ends its jobs.
 "The same table" is study.csv equal in every column but `wall_s`. Every subprocess has a timeout and
 every server is killed (its whole process group) at the end of the module, also on a failure.
@@ -278,7 +278,7 @@ def test_a_killed_study_resumes_to_the_same_table(procs, reference):
 
 
 def test_the_shipped_cluster_script_with_a_local_job_cluster(procs, reference):
-    """examples/start_cluster.py with dask_jobqueue.local.LocalCluster (workers started from the job
+    """configs/cluster/start_cluster.py with dask_jobqueue.local.LocalCluster (workers started from the job
     script, as SLURMCluster submits it) on a free port with this environment: `cgfem study
     --scheduler` on it gives the local table; SIGTERM closes the cluster and ends every job; with
     --wait the script closes the cluster by itself."""
@@ -288,7 +288,7 @@ def test_the_shipped_cluster_script_with_a_local_job_cluster(procs, reference):
         with socket.socket() as s:              # a free port (the script binds it a moment later)
             s.bind(("127.0.0.1", 0))
             port = s.getsockname()[1]
-        proc = procs.start(name, [sys.executable, str(ROOT / "examples" / "start_cluster.py"), "--cluster",
+        proc = procs.start(name, [sys.executable, str(ROOT / "configs" / "cluster" / "start_cluster.py"), "--cluster",
                                   "dask_jobqueue.local.LocalCluster", "--port", str(port), "--interface", "lo",
                                   "--venv", sys.prefix, *args])
         stdout = procs.folder / f"{name}.out"

@@ -2,7 +2,7 @@
 
 On the login node of a Slurm cluster (``pip install -e '.[cluster]'`` installs dask-jobqueue)::
 
-    python examples/start_cluster.py --venv /path/to/cgfem/.venv --jobs 40 &
+    python configs/cluster/start_cluster.py --venv /path/to/cgfem/.venv --jobs 40 &
     cgfem study configs/study_power_shear.yaml --out /shared/results/study_power_shear \\
         --scheduler tcp://<login-node>:8786
     kill %1                               # stops the cluster: the worker jobs are cancelled
