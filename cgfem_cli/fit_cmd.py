@@ -34,7 +34,7 @@ def fit(data, config, params, overrides, out, max_evaluations, threads, no_figur
     """Fit config keys to DATA.csv (day, measure, slice, value, sd).
 
     Weighted least squares of (model - value)/sd over the --param keys within their schema bounds;
-    each model evaluation is a normal run (no VTU, no figures) in a temporary folder. Writes fit.csv
+    each model evaluation is the protocol of a normal run, in memory (no file written). Writes fit.csv
     (estimates, standard errors), residuals.csv, fit.json (correlation matrix, singular values,
     chi-square, notes), fit.png and config.fitted.yaml to --out [default: results/<name>_fit].
     Use --set mesh.kind=axisymmetric for the fast path.

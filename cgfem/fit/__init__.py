@@ -3,15 +3,16 @@
 Data (`DATA.csv`, one row per measurement, replicates allowed): ``day, measure, slice, value, sd``.
 `measure` is an output column: of ``tables/slices.csv`` when `slice` names a slice (S/M/D or
 total), of ``tables/release.csv`` or ``tables/daily.csv`` when `slice` is empty. Every model
-evaluation is a normal `run_experiment` (no VTU, no figures, quiet) in a temporary folder, with
-postgrowth on the data's days, so the fit sees exactly what `cgfem run` computes.
+evaluation is `cgfem.evaluate(cfg)`: the protocol `cgfem run` runs, in memory (no file written,
+quiet), with postgrowth on the data's days, its values read from the tables at full precision, so
+the fit sees exactly what `cgfem run` computes.
 
 Estimation: weighted residuals r_i = (model_i - value_i) / sd_i, minimised by
 `scipy.optimize.least_squares` (trust-region reflective) inside the schema bounds of each key
 (ge/gt/le/lt of the pydantic field; the finite-difference steps stay inside them as well).
 Jacobian: forward differences with the relative step `REL_STEP` = 1e-3 of max(|x|, typical
 scale): the model's outputs are smooth in the rates apart from the on/off trigger, carry a
-numerical noise of ~1e-10 relative (CSV tables: 10 significant digits; Newton tolerance), so the
+numerical noise of ~1e-10 relative or less (Newton tolerance), so the
 difference error ~1e-10/1e-3 = 1e-7 and the truncation error ~1e-3 relative are both far below
 the statistical uncertainty, and a step of 1e-3 is small enough not to toggle trigger rows.
 Standard errors: Cov = (J^T J)^-1 (the sd are taken as known); the reduced chi-square

@@ -1,9 +1,10 @@
 """The fit's model: values for the data at a parameter vector, the Jacobian by forward differences.
 
 Parameters are numeric (float) config keys (:func:`check_params`), bounded by their schema
-constraints (:func:`param_bounds`, from :func:`cgfem.config.keys.bounds`). Every model evaluation is a
-normal `run_experiment` (no VTU, no figures, quiet) in a temporary folder, with postgrowth on the
-data's days, so the fit sees exactly what `cgfem run` computes. Jacobian: forward differences with
+constraints (:func:`param_bounds`, from :func:`cgfem.config.keys.bounds`). Every model evaluation is
+`cgfem.evaluate(cfg)` (the protocol of `cgfem run` in memory, no file written, quiet), with
+postgrowth on the data's days; the values are read from its tables at full precision
+(`cgfem.evaluation.table_values`). Jacobian: forward differences with
 the relative step `REL_STEP` = 1e-3 of max(|x|, typical scale), backward where a bound is too close
 (the reasons for the step size: :mod:`cgfem.fit`).
 """
@@ -11,10 +12,7 @@ the relative step `REL_STEP` = 1e-3 of max(|x|, typical scale), backward where a
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +21,6 @@ from cgfem.config.keys import bounds as param_bounds
 from cgfem.config.keys import get, key_type, schema_field, set_value, short_name, unknown_key
 from cgfem.errors import ConfigError, InputError, NumericalError
 from cgfem.fit.data import Measurement
-from cgfem.io.tables import read_csv_rows
 
 __all__ = ["REL_STEP", "Model", "check_params", "jacobian", "param_bounds", "steps"]
 
@@ -55,7 +52,7 @@ def check_params(keys, cfg) -> list[str]:
 
 # ----------------------------------------------------------------------------- the model
 class Model:
-    """Model values for the data at a parameter vector: one `run_experiment` per evaluation."""
+    """Model values for the data at a parameter vector: one `cgfem.evaluate` per evaluation."""
 
     def __init__(self, cfg, data: list[Measurement], keys: list[str], log=None, threads: int = 1):
         self.base = cfg.model_dump()
@@ -83,24 +80,14 @@ class Model:
         key = tuple(float(v) for v in x)
         if key in self.cache:
             return self.cache[key]
-        from cgfem.protocol.runner import run_experiment     # numerics load only for a model run
+        from cgfem.evaluation import evaluate, table_values     # numerics load only for a model run
 
         cfg = self.config(x)
         t0 = time.perf_counter()
-        tmp = Path(tempfile.mkdtemp(prefix="cgfem_fit_"))
-        try:
-            run_experiment(cfg, tmp, quiet=True, postgrowth=bool(cfg.postgrowth.days))
-            tables = {t: read_csv_rows(tmp / "tables" / f"{t}.csv")
-                      for t in {m.table for m in self.data}}
-        except NumericalError as exc:
-            raise NumericalError(f"fit: the model failed at {dict(zip(self.keys, key))}: {exc}") from None
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        index = {}
-        for t, rows in tables.items():
-            for r in rows:
-                index[(t, int(r["day"]), r.get("slice", "") or "")] = r
-        y = np.array([float(index[(m.table, m.day, m.slice)][m.measure]) for m in self.data])
+        r = evaluate(cfg, postgrowth=bool(cfg.postgrowth.days))
+        if r.status != "done":
+            raise NumericalError(f"fit: the model failed at {dict(zip(self.keys, key))}: {r.reason}")
+        y = np.array(table_values(r, [(m.table, m.day, m.measure, m.slice) for m in self.data]))
         self.evaluations += 1
         self.wall_s += time.perf_counter() - t0
         self.cache[key] = y

@@ -1,14 +1,12 @@
 """What `cgfem fit` writes: fit.csv, residuals.csv, fit.json, config.fitted.yaml and fit.png.
 
-Every file is written atomically (:mod:`cgfem.io.atomic`). ``model_curves`` runs the fitted config
-once with postgrowth on every day for the figure's lines.
+Every file is written atomically (:mod:`cgfem.io.atomic`). ``model_curves`` evaluates the fitted
+config once in memory (`cgfem.evaluate`) with postgrowth on every day for the figure's lines.
 """
 
 from __future__ import annotations
 
 import math
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +17,7 @@ from cgfem.fit.data import Measurement
 from cgfem.fit.objective import REL_STEP
 from cgfem.fit.solve import FitResult
 from cgfem.io.atomic import atomic_path, atomic_write_text, write_json
-from cgfem.io.tables import read_csv_rows, write_csv
+from cgfem.io.tables import write_csv
 
 __all__ = ["fitted_config", "measure_label", "model_curves", "plot_fit", "write_outputs"]
 
@@ -99,28 +97,22 @@ def measure_label(measure: str) -> str:
 def model_curves(cfg, data: list[Measurement], threads: int = 1) -> dict:
     """The model of `cfg` on every day 0..N for the data's (table, measure, slice): one run with
     postgrowth on every day if slice or release data are fitted. {(measure, slice): (days, values)}."""
-    from cgfem.protocol.runner import run_experiment     # numerics load only for a model run
+    from cgfem.errors import NumericalError
+    from cgfem.evaluation import evaluate, table_series     # numerics load only for a model run
 
     d = cfg.model_dump()
     needs_post = any(m.table != "daily" for m in data)
     d["postgrowth"]["days"] = list(range(cfg.protocol.growth.days + 1)) if needs_post else []
     d["output"].update(vtu=False, figures=False)
     d["solver"]["threads"] = int(threads)
-    c = load_config_dict(d)
-    tmp = Path(tempfile.mkdtemp(prefix="cgfem_fit_"))
-    try:
-        run_experiment(c, tmp, quiet=True, postgrowth=needs_post)
-        tables = {t: read_csv_rows(tmp / "tables" / f"{t}.csv") for t in {m.table for m in data}}
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    r = evaluate(load_config_dict(d), postgrowth=needs_post)
+    if r.status != "done":
+        raise NumericalError(f"fit: the fitted model failed on the figure's days: {r.reason}")
     out = {}
     for m in data:
         key = (m.measure, m.slice)
-        if key in out:
-            continue
-        rows = sorted((r for r in tables[m.table] if (r.get("slice", "") or "") == m.slice),
-                      key=lambda r: int(r["day"]))
-        out[key] = (np.array([int(r["day"]) for r in rows]), np.array([float(r[m.measure]) for r in rows]))
+        if key not in out:
+            out[key] = table_series(r, m.table, m.measure, m.slice)
     return out
 
 
