@@ -50,6 +50,12 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
     todo = prepare_study_dir(st, out_dir, resume)
     click.echo(f"cgfem study {st.spec.name}: {len(st.cases)} cases ({st.spec.design}), "
                f"{len(todo)} to run -> {out_dir}", err=True)
+    if st.from_fit is not None:
+        fd = st.from_fit
+        kept = "".join(f"; {k} kept at the fitted config's {v:.6g} (not identifiable)" for k, v in fd.fixed.items())
+        click.echo(f"from_fit {fd.folder}: {len(fd.keys)} keys drawn jointly from the fit's normal; rejected "
+                   f"fraction {fd.rejected_fraction:.4f} ({fd.rejected} of {fd.drawn} draws outside the schema "
+                   f"bounds){kept}", err=True)
     if dry_run:
         for case in st.cases:
             click.echo(f"{case.name} " + " ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
@@ -80,8 +86,12 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for power.csv and the figures [default: STUDY_DIR].")
 @click.option("--no-figures", is_flag=True, help="Write power.csv only.")
+@click.option("--pilot", type=click.Path(dir_okay=False, path_type=Path), default=None, metavar="PILOT.csv",
+              help="A pilot experiment (specimen, day, measure, slice, value): the group SD of every outcome it "
+                   "measured is its pooled CV x the model mean (sd_source pilot), with n_upper from the CV's "
+                   "80 % upper confidence limit and, for a parameter-uncertainty study, the assurance.")
 @handle_errors
-def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, where):
+def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, pilot, where):
     """Specimens per group to detect each predicted difference.
 
     From the Monte Carlo spread of every outcome in STUDY_DIR/study.csv (and OTHER_DIR's, to compare
@@ -100,7 +110,7 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
             raise InputError(f"--measurement-sd {item}: expected OUTCOME=SD, got {item!r}")
         user[key.strip()] = yaml.safe_load(raw)
     table, path, figs, opt = run_power(study_dir, other_dir, out, alpha, target, n_max, user,
-                                       figures=not no_figures)
+                                       figures=not no_figures, pilot=pilot)
     key = table[table["outcome"].isin(["slices.total.gag_per_wwi", "slices.total.col_per_wwi",
                                        "slices.total.H_A_30_MPa", "release.edge_lift_um",
                                        "slices.D.gag_per_wwi"])]
@@ -109,6 +119,11 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
         click.echo(f"specimens per group (alpha {opt.alpha:g}, power {opt.power:g}, n_max {opt.n_max}):")
         for _, r in last.iterrows():
             n = "> n_max" if r["n_per_group"] is None or str(r["n_per_group"]) == "<NA>" else str(r["n_per_group"])
+            extra = ""
+            if opt.pilot is not None and r["sd_source"] == "pilot":
+                show = lambda v: "> n_max" if str(v) == "<NA>" else str(v)  # noqa: E731
+                extra = f", n_upper = {show(r['n_upper'])}" + (
+                    f", n_assurance = {show(r['n_assurance'])}" if opt.uncertainty else "") + " (pilot SD)"
             click.echo(f"  {r['comparison']:16s} {r['outcome']:28s} day {int(r['day']):3d}: "
-                       f"effect {r['effect_percent']:+7.2f} %  n = {n}")
+                       f"effect {r['effect_percent']:+7.2f} %  n = {n}{extra}")
     click.echo(f"wrote {path}" + "".join(f", {p}" for p in figs))

@@ -22,16 +22,21 @@ typical sizes; a zero column (the model does not depend on the key) fixes the ke
 value before the fit; singular values below `NULL_TOL` x the largest at the optimum name the
 parameter combinations the data cannot determine (their SEs are infinite).
 
-Modules: :mod:`cgfem.fit.data` (DATA.csv), :mod:`cgfem.fit.objective` (the model at a parameter
-vector, its Jacobian, the parameter keys and bounds), :mod:`cgfem.fit.solve` (`fit()`, `FitResult`,
+Pilot experiments (PILOT.csv: specimen, day, measure, slice, value; recognised by the specimen
+column): :mod:`cgfem.fit.pilot`; the targets are the specimen means with sd = between-specimen
+SD / sqrt(n).
+
+Modules: :mod:`cgfem.fit.data` (DATA.csv), :mod:`cgfem.fit.pilot` (PILOT.csv),
+:mod:`cgfem.fit.objective` (the model at a parameter vector, its Jacobian, the parameter keys and bounds), :mod:`cgfem.fit.solve` (`fit()`, `FitResult`,
 identifiability), :mod:`cgfem.fit.outputs` (the files and the figure).
 """
 
 from cgfem.fit.data import DATA_COLUMNS, Measurement, load_data, measures
 from cgfem.fit.objective import REL_STEP, Model, check_params, jacobian, param_bounds
 from cgfem.fit.outputs import fitted_config, measure_label, model_curves, plot_fit, write_outputs
+from cgfem.fit.pilot import PILOT_COLUMNS, Pilot, is_pilot_file, load_pilot
 from cgfem.fit.solve import NULL_TOL, FitResult, fit
 
-__all__ = ["DATA_COLUMNS", "NULL_TOL", "REL_STEP", "FitResult", "Measurement", "Model", "check_params",
-           "fit", "fitted_config", "jacobian", "load_data", "measure_label", "measures", "model_curves",
-           "param_bounds", "plot_fit", "write_outputs"]
+__all__ = ["DATA_COLUMNS", "NULL_TOL", "PILOT_COLUMNS", "REL_STEP", "FitResult", "Measurement", "Model", "Pilot",
+           "check_params", "fit", "fitted_config", "is_pilot_file", "jacobian", "load_data", "load_pilot",
+           "measure_label", "measures", "model_curves", "param_bounds", "plot_fit", "write_outputs"]

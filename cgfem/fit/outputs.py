@@ -35,7 +35,10 @@ def fitted_config(cfg, result: FitResult):
 
 
 def write_outputs(out_dir: Path, cfg, result: FitResult, figure: bool = True, curves: bool = True,
-                  threads: int = 1) -> dict:
+                  threads: int = 1, pilot=None, fitted_measures=None) -> dict:
+    """fit.csv, residuals.csv, config.fitted.yaml, fit.json and fit.png; `pilot` (a
+    :class:`cgfem.fit.pilot.Pilot` the targets came from) adds its summary to fit.json and every
+    disk's value to the figure; `fitted_measures`: the measures the fit used (None: all)."""
     out_dir = Path(out_dir)
     rows = result.parameter_rows()
     write_csv(out_dir / "fit.csv", rows, list(rows[0]))
@@ -55,6 +58,10 @@ def write_outputs(out_dir: Path, cfg, result: FitResult, figure: bool = True, cu
     info = {
         "parameters": [{k: clean(v) for k, v in r.items()} for r in rows],
         "correlation": {"keys": result.keys, "matrix": clean(result.correlation)},
+        # the covariance behind standard_error (not scaled by the reduced chi-square); null rows and
+        # columns for keys that are not identifiable (cgfem study's `from_fit` draws from it)
+        "covariance": {"keys": result.keys, "matrix": clean(result.covariance)
+                       if result.covariance is not None else None},
         "scaled_singular_values": clean(result.singular_values),
         "condition_number": clean(result.condition_number),
         "chi2": result.chi2, "dof": result.dof, "reduced_chi2": clean(result.reduced_chi2),
@@ -68,10 +75,12 @@ def write_outputs(out_dir: Path, cfg, result: FitResult, figure: bool = True, cu
         "mesh_kind": cfg.mesh.kind,
         "residuals": [{k: clean(v) for k, v in r.items()} for r in res_rows],
     }
+    if pilot is not None:
+        info["pilot"] = pilot.summary(fitted_measures)
     write_json(out_dir / "fit.json", info)
     if figure:
         c = model_curves(fitted_config(cfg, result), result.data, threads) if curves else None
-        plot_fit(out_dir / "fit.png", result, c)
+        plot_fit(out_dir / "fit.png", result, c, pilot)
     return info
 
 
@@ -116,9 +125,10 @@ def model_curves(cfg, data: list[Measurement], threads: int = 1) -> dict:
     return out
 
 
-def plot_fit(path: Path, result: FitResult, curves: dict | None = None) -> Path:
+def plot_fit(path: Path, result: FitResult, curves: dict | None = None, pilot=None) -> Path:
     """One panel per measure: data +- sd (per slice), the fitted model at the data days (squares)
-    and, if given, the fitted model on every day (lines)."""
+    and, if given, the fitted model on every day (lines); with a `pilot`, the targets are the
+    specimen means +- SE and every disk's value is drawn as a small dot beside them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -144,8 +154,15 @@ def plot_fit(path: Path, result: FitResult, curves: dict | None = None) -> Path:
             tag = f" {sl}" if sl else ""
             days = np.array([m.day for m, _, _ in its], float)
             off = 0.1 * (k - (len(slices) - 1) / 2)
+            label = f"disk mean{tag} (± SE)" if pilot is not None else f"data{tag} (± sd)"
             ax.errorbar(days + off, [m.value for m, _, _ in its], yerr=[m.sd for m, _, _ in its],
-                        fmt="o", color=c, ms=4, capsize=2, alpha=0.85, label=f"data{tag} (± sd)")
+                        fmt="o", color=c, ms=4, capsize=2, alpha=0.85, label=label)
+            if pilot is not None:
+                pts = [(g.day, v) for g in pilot.groups.values() if g.measure == measure and g.slice == sl
+                       and g.day in set(days.astype(int)) for v in g.values]
+                if pts:
+                    ax.plot([d + off + 0.18 for d, _ in pts], [v for _, v in pts], ".", color=c, ms=3,
+                            alpha=0.6, label="each disk (dots)" if k == 0 else None)
             if curves and (measure, sl) in curves:
                 cd, cv = curves[(measure, sl)]
                 ax.plot(cd, cv, "-", color=c, lw=1.3, label=f"fitted model{tag}")

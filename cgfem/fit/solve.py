@@ -46,6 +46,9 @@ class FitResult:
     message: str
     unidentifiable_combinations: list = field(default_factory=list)
     trials: list = field(default_factory=list)      # every parameter vector a model run used
+    # (J^T J)^-1 on the identifiable subspace, parameter units (NaN rows/columns: not identifiable);
+    # standard_error = sqrt(diag); not scaled by the reduced chi-square
+    covariance: np.ndarray | None = None
 
     def parameter_rows(self):
         scale = math.sqrt(self.reduced_chi2) if self.dof > 0 else float("nan")
@@ -94,6 +97,7 @@ class Identifiability:
     condition_number: float
     combinations: list               # the unidentifiable parameter combinations, as text
     notes: list
+    covariance: np.ndarray | None = None   # (J^T J)^-1, NaN rows/columns for unidentifiable keys
 
 
 def identifiability(J, typ, keys, dead, x) -> Identifiability:
@@ -138,7 +142,10 @@ def identifiability(J, typ, keys, dead, x) -> Identifiability:
     if cond > 1e4:
         notes.append(f"the scaled Jacobian is ill-conditioned (condition number {cond:.3g}): "
                      f"the estimates are strongly correlated")
-    return Identifiability(identifiable, se, corr, s / smax, cond, combos, notes)
+    cov = cov.copy()
+    cov[~identifiable, :] = np.nan
+    cov[:, ~identifiable] = np.nan
+    return Identifiability(identifiable, se, corr, s / smax, cond, combos, notes, cov)
 
 
 def fit(cfg, data: list[Measurement], keys: list[str], log=None, max_evaluations: int = 200,
@@ -187,4 +194,4 @@ def fit(cfg, data: list[Measurement], keys: list[str], log=None, max_evaluations
                      ident.singular_values, ident.condition_number, chi2, dof,
                      chi2 / dof if dof > 0 else float("nan"), notes, data, y0, yf,
                      model.evaluations, time.perf_counter() - t_start, model.wall_s, success,
-                     message, ident.combinations, [list(k) for k in model.cache])
+                     message, ident.combinations, [list(k) for k in model.cache], ident.covariance)

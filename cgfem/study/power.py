@@ -12,7 +12,26 @@ test; for unequal SDs it is the usual pooled approximation (equal n keeps it clo
 The drain-vs-supply comparison is given twice: ``drain_vs_supply`` with the same unpaired test,
 and ``drain_vs_supply_paired``, the paired t-test of the within-specimen differences D - S
 (df = n - 1, ncp = |mean(D - S)| sqrt(n) / sd(D - S)), since both slices come from the same
-disk: specimen-to-specimen variability then cancels.
+disk: specimen-to-specimen variability then cancels. A daily bioreactor measure (the pressure drop)
+is read on the same disk every day: ``day_vs_day0_paired`` is the paired t-test of its within-disk
+differences day d - day 0 (df = n - 1; SD of the differences over the cases, each reading with its
+own measurement error: sd^2 = var(x_d - x_0) + 2 s_meas^2).
+
+Pilot spreads (``cgfem power --pilot PILOT.csv``, :class:`PilotSpreads` from
+:class:`cgfem.fit.pilot.Pilot`): for an outcome the pilot measured, the group SD on any day is
+CV_p x that day's model mean (the pilot's values already contain the assay error: no measurement
+SD is added; on a day the pilot measured with a mean indistinguishable from zero, that day's pilot
+SD), ``sd_source`` = pilot, ``cv_pilot`` and ``df_pilot`` its pooled CV and degrees of freedom
+(of group b's outcome; a drain-vs-supply row takes slice S's own CV for group a). Paired rows take
+the SD of within-disk differences from the pilot where it has them (D - S, day d - day 0, pooled
+over the pilot's days). ``n_upper`` uses the one-sided 80 % upper confidence limit of the SD,
+CV_p sqrt(df / chi2_{0.20, df}) with chi2_{0.20, df} the 20th percentile (Browne, J Appl Stat 22
+(1995) 1001-1009). For a parameter-uncertainty study (``kind: parameter_uncertainty``: every case
+one plausible parameter set drawn from a fit), ``assurance`` is the mean over the done cases of the
+power at ``n_per_group``, each case with its own two means and SDs CV_p x those means, and
+``n_assurance`` the smallest n in 2..n_max whose assurance reaches the target power (O'Hagan &
+Stevens, Med Decis Making 21 (2001) 219-230). For any other study (its cases are specimens, not
+parameter sets) and for outcomes without pilot spreads both are empty.
 """
 
 from __future__ import annotations
@@ -25,11 +44,14 @@ import numpy as np
 from cgfem.errors import InputError
 from cgfem.study.outcomes import split_outcome
 
-__all__ = ["DEFAULT_MEASUREMENT_SD", "KEY_OUTCOMES", "POWER_COLUMNS", "PowerOptions", "measurement_sd",
-           "n_paired", "n_per_group", "power_paired", "power_table", "power_two_sample", "sd_value"]
+__all__ = ["DEFAULT_MEASUREMENT_SD", "KEY_OUTCOMES", "POWER_COLUMNS", "PilotSpreads", "PowerOptions", "assurance",
+           "measurement_sd", "n_assurance", "n_paired", "n_per_group", "power_paired", "power_table",
+           "power_two_sample", "sd_upper", "sd_value"]
 
 TEST = "two-sided two-sample Student t-test, pooled variance, equal n (noncentral t)"
 TEST_PAIRED = "two-sided paired t-test of within-specimen D - S differences, n specimens (noncentral t)"
+TEST_PAIRED_DAYS = "two-sided paired t-test of within-specimen day d - day 0 differences, n specimens (noncentral t)"
+UPPER_PERCENTILE = 0.20      # chi2_{0.20, df}: the one-sided 80 % upper confidence limit of an SD
 
 # Measurement error SDs per measure (first matching pattern wins; user values come first). A number
 # is in the outcome's unit, "P%" is P percent of the group-a mean. Conservative choices, see docs/guide-study.md.
@@ -52,7 +74,8 @@ DEFAULT_MEASUREMENT_SD: list[tuple[str, float | str]] = [
 
 POWER_COLUMNS = ["outcome", "comparison", "day", "grid_point", "group_a", "group_b", "n_cases_a", "n_cases_b",
                  "mean_a", "mean_b", "effect", "effect_percent", "sd_a", "sd_b", "measurement_sd",
-                 "sd_diff", "alpha", "power", "n_per_group", "first_day_n_within_max", "test"]
+                 "sd_diff", "alpha", "power", "n_per_group", "first_day_n_within_max", "test",
+                 "sd_source", "cv_pilot", "df_pilot", "n_upper", "assurance", "n_assurance"]
 
 KEY_OUTCOMES = [  # the figures: (outcome, comparison, label)
     ("slices.total.gag_per_wwi", "day_vs_day0", "GAG/WWI (mg/mg), day d vs 0"),
@@ -113,6 +136,68 @@ def n_per_group(delta: float, sd_a: float, sd_b: float, alpha: float = 0.05, pow
     return int(n[ok[0]]) if ok.size else None
 
 
+def sd_upper(sd: float, df: int, percentile: float = UPPER_PERCENTILE) -> float:
+    """The one-sided upper confidence limit sd sqrt(df / chi2_{percentile, df}) of an SD (or CV)
+    estimated with df degrees of freedom (80 % for the 20th percentile; Browne 1995)."""
+    from scipy import stats
+
+    return float(sd * math.sqrt(df / stats.chi2.ppf(percentile, df)))
+
+
+def assurance(n, delta, sd_a, sd_b, alpha: float, paired: bool = False) -> float:
+    """The mean power over cases (arrays `delta`, `sd_a`, `sd_b`; `sd_b` unused when paired, where
+    `sd_a` is the SD of the differences) at n specimens per group."""
+    delta = np.atleast_1d(np.asarray(delta, dtype=float))
+    sd_a = np.broadcast_to(np.asarray(sd_a, dtype=float), delta.shape)
+    sd_b = np.broadcast_to(np.asarray(sd_b, dtype=float), delta.shape)
+    scale = sd_a if paired else np.hypot(sd_a, sd_b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pw = (power_paired(n, delta, sd_a, alpha) if paired else power_two_sample(n, delta, sd_a, sd_b, alpha))
+    pw = np.where(scale > 0, pw, np.where(delta != 0, 1.0, alpha))    # no spread: certain unless no effect
+    return float(np.mean(pw))
+
+
+def n_assurance(delta, sd_a, sd_b, alpha: float = 0.05, power: float = 0.8, n_max: int = 30,
+                paired: bool = False) -> int | None:
+    """The smallest n in 2..n_max whose assurance reaches `power`, or None."""
+    for n in range(2, int(n_max) + 1):
+        if assurance(n, delta, sd_a, sd_b, alpha, paired) >= power:
+            return n
+    return None
+
+
+@dataclass
+class PilotSpreads:
+    """What `cgfem power --pilot` takes from a pilot (:class:`cgfem.fit.pilot.Pilot`): per outcome
+    (no day prefix) its pooled CV, df and the SDs (with their df) of days with a zero mean; per
+    (comparison, outcome) the pooled SD and df of within-disk differences."""
+    cv: dict              # outcome -> (cv, df, {day: (sd, df)})
+    paired: dict          # (drain_vs_supply | day_vs_day0, outcome) -> (sd, df)
+
+    @classmethod
+    def from_pilot(cls, pilot) -> "PilotSpreads":
+        cv = {}
+        for p in pilot.pooled().values():
+            zero = {d: (sd, pilot.groups[(p.table, p.measure, p.slice, d)].n - 1)
+                    for d, sd in p.zero_mean_days.items()}
+            if math.isfinite(p.cv) or zero:
+                cv[p.outcome] = (p.cv, p.df, zero)
+        return cls(cv, {key: (q.sd, q.df) for key, q in pilot.paired().items()})
+
+    def sd(self, outcome: str, day: int, mean, upper: bool = False):
+        """The group SD of `outcome` on `day` at model mean(s) `mean` (None: no pilot spread)."""
+        if outcome not in self.cv:
+            return None
+        cv, df, zero = self.cv[outcome]
+        if day in zero:
+            sd, dfz = zero[day]
+            return np.full_like(np.asarray(mean, dtype=float), sd_upper(sd, dfz) if upper else sd)
+        if not math.isfinite(cv):
+            return None
+        c = sd_upper(cv, df) if upper else cv
+        return c * np.abs(np.asarray(mean, dtype=float))
+
+
 # ----------------------------------------------------------------------------------------- inputs
 def measurement_sd(outcome: str, mean_a: float, user: dict | None = None) -> float:
     """Measurement error SD of `outcome` (no day prefix) in its unit, from `user` then the defaults."""
@@ -159,9 +244,34 @@ class PowerOptions:
     power: float = 0.8
     n_max: int = 30
     measurement_sd: dict | None = None
+    pilot: PilotSpreads | None = None
+    uncertainty: bool = False          # a parameter-uncertainty study: assurance and n_assurance
 
 
-def _row(outcome, comparison, day, ga, gb, a, b, opt: PowerOptions, grid_point: str = ""):
+def _pilot_row(r: dict, outcome_a: str, day_a: int, outcome: str, day: int, pairs, opt: PowerOptions) -> None:
+    """Replace the SDs, n and the pilot columns of an unpaired row `r` by the pilot's where it has
+    both groups' spreads; `pairs`: (values a, values b) of the same cases (for the assurance) or None."""
+    pl = opt.pilot
+    sa, sb = pl.sd(outcome_a, day_a, r["mean_a"]), pl.sd(outcome, day, r["mean_b"])
+    if sa is None or sb is None:
+        return
+    ua, ub = pl.sd(outcome_a, day_a, r["mean_a"], True), pl.sd(outcome, day, r["mean_b"], True)
+    cv, df, zero = pl.cv[outcome]
+    delta = r["effect"]
+    n = n_per_group(delta, float(sa), float(sb), opt.alpha, opt.power, opt.n_max)
+    r.update({"sd_a": float(sa), "sd_b": float(sb), "measurement_sd": 0.0, "n_per_group": n,
+              "sd_source": "pilot", "cv_pilot": cv if day not in zero else float("nan"),
+              "df_pilot": df if day not in zero else zero[day][1],
+              "n_upper": n_per_group(delta, float(ua), float(ub), opt.alpha, opt.power, opt.n_max)})
+    if opt.uncertainty and pairs is not None and len(pairs[0]):
+        xa, xb = pairs
+        da, db = pl.sd(outcome_a, day_a, xa), pl.sd(outcome, day, xb)
+        r["assurance"] = assurance(n, xb - xa, da, db, opt.alpha) if n is not None else float("nan")
+        r["n_assurance"] = n_assurance(xb - xa, da, db, opt.alpha, opt.power, opt.n_max)
+
+
+def _row(outcome, comparison, day, ga, gb, a, b, opt: PowerOptions, grid_point: str = "", g=None,
+         outcome_a: str | None = None, day_a: int | None = None):
     mean_a, mean_b = float(np.mean(a)), float(np.mean(b))
     sd_a = float(np.std(a, ddof=1)) if a.size > 1 else 0.0
     sd_b = float(np.std(b, ddof=1)) if b.size > 1 else 0.0
@@ -169,29 +279,55 @@ def _row(outcome, comparison, day, ga, gb, a, b, opt: PowerOptions, grid_point: 
     ta, tb = math.hypot(sd_a, meas), math.hypot(sd_b, meas)
     delta = mean_b - mean_a
     n = n_per_group(delta, ta, tb, opt.alpha, opt.power, opt.n_max)
-    return {"outcome": outcome, "comparison": comparison, "day": day, "grid_point": grid_point, "group_a": ga, "group_b": gb,
+    r = {"outcome": outcome, "comparison": comparison, "day": day, "grid_point": grid_point, "group_a": ga, "group_b": gb,
             "n_cases_a": int(a.size), "n_cases_b": int(b.size), "mean_a": mean_a, "mean_b": mean_b,
             "effect": delta,
             # relative to group a; empty where group a is zero (e.g. the edge lift of day-0 disks)
             "effect_percent": 100 * delta / mean_a if abs(mean_a) > 1e-9 * abs(mean_b) else float("nan"),
             "sd_a": sd_a, "sd_b": sd_b, "measurement_sd": meas, "sd_diff": None, "alpha": opt.alpha, "power": opt.power,
-            "n_per_group": n, "first_day_n_within_max": None, "test": TEST}
+            "n_per_group": n, "first_day_n_within_max": None, "test": TEST,
+            "sd_source": "model", "cv_pilot": float("nan"), "df_pilot": None, "n_upper": None,
+            "assurance": float("nan"), "n_assurance": None}
+    if opt.pilot is not None:
+        pairs = None
+        if g is not None and ga in g.columns and gb in g.columns:
+            both = g[[ga, gb]].apply(lambda c: np.asarray(c, dtype=float)).dropna()
+            pairs = (both[ga].to_numpy(), both[gb].to_numpy())
+        _pilot_row(r, outcome_a or outcome, day if day_a is None else day_a, outcome, day, pairs, opt)
+    return r
 
 
 def _paired_row(df, outcome, day, col, opt, label):
     """D vs S of the same specimens: the paired test on per-specimen differences. Each slice
     carries its own measurement error, so the difference gets sqrt(2) x the measurement SD."""
-    ca, cb = f"day{day}.slices.S.{col}", f"day{day}.slices.D.{col}"
+    return _paired(df, outcome, "drain_vs_supply_paired", day, f"day{day}.slices.S.{col}",
+                   f"day{day}.slices.D.{col}", opt, label, TEST_PAIRED, ("drain_vs_supply", outcome))
+
+
+def _paired(df, outcome, comparison, day, ca, cb, opt, label, test, pilot_key):
+    """The paired row of columns ca (a) and cb (b) of the same cases: SD of the differences over the
+    cases with each reading's measurement error, or the pilot's SD of within-disk differences."""
     if ca not in df.columns or cb not in df.columns:
         return None
     both = df[[ca, cb]].apply(lambda s: np.asarray(s, dtype=float)).dropna()
     if len(both) < 2:
         return None
     a, b = both[ca].to_numpy(), both[cb].to_numpy()
-    r = _row(outcome, "drain_vs_supply_paired", day, ca, cb, a, b, opt, label)
+    pilot, opt_unpaired = opt.pilot, PowerOptions(opt.alpha, opt.power, opt.n_max, opt.measurement_sd)
+    r = _row(outcome, comparison, day, ca, cb, a, b, opt_unpaired, label)
     sd_d = math.sqrt(float(np.var(b - a, ddof=1)) + 2 * r["measurement_sd"] ** 2)
-    r.update({"sd_diff": float(np.std(b - a, ddof=1)), "test": TEST_PAIRED,
+    r.update({"sd_diff": float(np.std(b - a, ddof=1)), "test": test,
               "n_per_group": n_paired(r["effect"], sd_d, opt.alpha, opt.power, opt.n_max)})
+    if pilot is not None and pilot_key in pilot.paired:
+        sd, dfp = pilot.paired[pilot_key]
+        n = n_paired(r["effect"], sd, opt.alpha, opt.power, opt.n_max)
+        r.update({"sd_diff": sd, "measurement_sd": 0.0, "n_per_group": n, "sd_source": "pilot",
+                  "df_pilot": dfp, "n_upper": n_paired(r["effect"], sd_upper(sd, dfp), opt.alpha, opt.power,
+                                                       opt.n_max)})
+        if opt.uncertainty:
+            r["assurance"] = (assurance(n, b - a, sd, sd, opt.alpha, paired=True) if n is not None
+                              else float("nan"))
+            r["n_assurance"] = n_assurance(b - a, sd, sd, opt.alpha, opt.power, opt.n_max, paired=True)
     return r
 
 
@@ -220,13 +356,18 @@ def power_table(df_a, df_b=None, opt: PowerOptions | None = None, grid_keys=(), 
         for (day, outcome), b in sorted(A.items()):
             if day > 0 and (0, outcome) in A and b.size and A[(0, outcome)].size:
                 rows.append(_row(outcome, "day_vs_day0", day, f"day0.{outcome}", f"day{day}.{outcome}",
-                                 A[(0, outcome)], b, opt, label))
+                                 A[(0, outcome)], b, opt, label, g, outcome, 0))
+                if outcome.startswith("daily."):          # read on the same disk every day
+                    pair = _paired(g, outcome, "day_vs_day0_paired", day, f"day0.{outcome}", f"day{day}.{outcome}",
+                                   opt, label, TEST_PAIRED_DAYS, ("day_vs_day0", outcome))
+                    if pair:
+                        rows.append(pair)
             parts = outcome.split(".")
             if parts[0] == "slices" and len(parts) == 3 and parts[1] == "D" and (day, f"slices.S.{parts[2]}") in A:
                 a = A[(day, f"slices.S.{parts[2]}")]
                 if a.size and b.size:
                     rows.append(_row(outcome, "drain_vs_supply", day, f"day{day}.slices.S.{parts[2]}",
-                                     f"day{day}.{outcome}", a, b, opt, label))
+                                     f"day{day}.{outcome}", a, b, opt, label, g, f"slices.S.{parts[2]}", day))
                     pair = _paired_row(g, outcome, day, parts[2], opt, label)
                     if pair:
                         rows.append(pair)
@@ -240,7 +381,7 @@ def power_table(df_a, df_b=None, opt: PowerOptions | None = None, grid_keys=(), 
                 b = B.get((day, outcome))
                 if b is not None and a.size and b.size:
                     rows.append(_row(outcome, "between_studies", day, f"A:day{day}.{outcome}",
-                                     f"B:day{day}.{outcome}", a, b, opt, label))
+                                     f"B:day{day}.{outcome}", a, b, opt, label, None, outcome, day))
     table = pd.DataFrame(rows, columns=POWER_COLUMNS)
     if len(table):
         first = {}
@@ -250,6 +391,6 @@ def power_table(df_a, df_b=None, opt: PowerOptions | None = None, grid_keys=(), 
         table["first_day_n_within_max"] = [first[k] for k in zip(table["outcome"], table["comparison"],
                                                                   table["grid_point"])]
         table = table.sort_values(["comparison", "grid_point", "outcome", "day"], kind="stable").reset_index(drop=True)
-        for col in ("n_per_group", "first_day_n_within_max"):
+        for col in ("n_per_group", "first_day_n_within_max", "df_pilot", "n_upper", "n_assurance"):
             table[col] = table[col].astype("Int64")
     return table

@@ -36,10 +36,30 @@ def load_study_table(study_dir: Path):
 
 
 
+def load_pilot_spreads(pilot_path: Path, spec: dict, study_dir: Path):
+    """The spreads of PILOT.csv, checked against the study's base config (study.resolved.yaml)."""
+    from cgfem.config import load_config_dict
+    from cgfem.errors import ConfigError
+    from cgfem.fit.pilot import load_pilot
+    from cgfem.study.power import PilotSpreads
+
+    base = (spec or {}).get("base_config")
+    if not isinstance(base, dict):
+        raise InputError(f"{study_dir}/study.resolved.yaml: expected the study's base_config (to check the pilot "
+                         f"against), got none")
+    try:
+        cfg = load_config_dict(base)
+    except ConfigError as exc:
+        raise InputError(f"{study_dir}/study.resolved.yaml: base_config: {exc.messages[0]}") from None
+    return PilotSpreads.from_pilot(load_pilot(pilot_path, cfg))
+
+
 def run_power(study_dir: Path, other_dir: Path | None = None, out_dir: Path | None = None,
               alpha: float | None = None, power: float | None = None, n_max: int | None = None,
-              measurement: dict | None = None, figures: bool = True):
-    """power.csv (+ figures) for a study folder (and a second one to compare with)."""
+              measurement: dict | None = None, figures: bool = True, pilot: Path | None = None):
+    """power.csv (+ figures) for a study folder (and a second one to compare with); `pilot`: a
+    PILOT.csv whose spreads replace the model's (and give n_upper, and for a parameter-uncertainty
+    study the assurance: :mod:`cgfem.study.power`)."""
     df_a, spec = load_study_table(study_dir)
     df_b = load_study_table(other_dir)[0] if other_dir is not None else None
     ps = (spec or {}).get("power") or {}
@@ -59,6 +79,9 @@ def run_power(study_dir: Path, other_dir: Path | None = None, out_dir: Path | No
         raise InputError(f"{study_dir}: expected at least 2 finished ('done') cases for SDs, got {len(df_a)}")
     for k, v in user.items():
         sd_value(v, 1.0, k)               # bad values fail before anything is written
+    if pilot is not None:
+        opt.pilot = load_pilot_spreads(pilot, spec, study_dir)
+        opt.uncertainty = (spec or {}).get("kind") == "parameter_uncertainty"
     grid = lambda sp: [e["key"] for e in (sp or {}).get("vary", []) if "values" in e]  # noqa: E731
     spec_b = load_study_table(other_dir)[1] if other_dir is not None else None
     table = power_table(df_a, df_b, opt, grid(spec), grid(spec_b))

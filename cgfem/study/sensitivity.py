@@ -78,7 +78,7 @@ def saltelli_problems(spec) -> list[str]:
         problems.append(f"samples: expected a power of 2 >= 2 for design saltelli (N base samples of the "
                         f"Sobol' sequence, N (2k + 2) cases for k keys), got {n}")
     why = "(Sobol' indices decompose the variance of independent inputs)"
-    if getattr(spec, "correlation", None):
+    if spec.correlation:
         problems.append(f"correlation: expected no correlation with design saltelli {why}, got "
                         f"{len(spec.correlation)} entries")
     for i, e in enumerate(spec.vary):
@@ -86,7 +86,7 @@ def saltelli_problems(spec) -> list[str]:
             problems.append(f"vary[{i}].values: expected a distribution with design saltelli {why}; a grid "
                             f"axis is not a random input (run one study per grid value), got a grid axis for "
                             f"{e.key!r}")
-        if getattr(e, "from_fit", None):
+        if e.from_fit is not None:
             problems.append(f"vary[{i}].from_fit: expected no from_fit with design saltelli {why}; a fit's keys "
                             f"are drawn jointly, got {e.from_fit!r}")
     return problems

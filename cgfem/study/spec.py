@@ -10,7 +10,9 @@ saltelli), ``samples`` (not for grid; for saltelli the N base samples, a power o
 N (2k + 2) cases for k sampled keys, no grid axes: see :mod:`cgfem.study.sensitivity`), ``seed``,
 ``vary`` (each ``key`` with ``values`` = a grid axis, or a ``distribution`` normal | lognormal |
 uniform with ``mean`` and ``cv`` or ``sd``, optional ``low``/``high`` truncation; uniform takes
-``low`` and ``high``), ``power`` (defaults of ``cgfem power``). A varied
+``low`` and ``high``; or ``from_fit: FIT_DIR``, the keys of a `cgfem fit` drawn jointly:
+:mod:`cgfem.study.from_fit`), ``correlation`` (``[{keys: [A, B], r: R}, ...]`` between sampled
+keys: :mod:`cgfem.study.sampling`), ``power`` (defaults of ``cgfem power``). A varied
 ``specimen.composition.<c>.volume_fraction`` must name the constituent that keeps the four fractions
 summing to 1 (``balance: water``).
 """
@@ -48,7 +50,7 @@ class _Strict(BaseModel):
 
 
 class VaryEntry(_Strict):
-    key: str = Field(description="dotted config key, e.g. material.pg.alpha1_MPa")
+    key: str | None = Field(None, description="dotted config key, e.g. material.pg.alpha1_MPa (not with from_fit)")
     values: Annotated[list[Any], Field(strict=False)] | None = Field(
         None, description="grid axis: every value is a case (or a group of sampled cases)")
     distribution: Literal["normal", "lognormal", "uniform"] | None = Field(
@@ -61,6 +63,9 @@ class VaryEntry(_Strict):
     balance: Literal["water", "col", "gag", "other"] | None = Field(
         None, description="for a varied specimen.composition.<c>.volume_fraction: the constituent whose "
                           "fraction becomes 1 - (sum of the others), so the four always sum to 1")
+    from_fit: str | None = Field(
+        None, description="a cgfem fit output folder (relative to the study file): its identifiable keys drawn "
+                          "jointly from the normal with the fit's estimates and covariance (no other field)")
 
 
 class PowerSpec(_Strict):
@@ -70,6 +75,13 @@ class PowerSpec(_Strict):
     measurement_sd: dict[str, Union[float, str]] = Field(
         default_factory=dict, description="outcome (without day<d>. prefix) or glob pattern -> measurement "
                                           "error SD in the outcome's unit, or 'P%' of the group-a mean")
+
+
+class CorrelationEntry(_Strict):
+    keys: Annotated[list[str], Field(strict=False, min_length=2, max_length=2)] = Field(
+        description="two sampled keys of vary")
+    r: float = Field(gt=-1, lt=1, description="monte_carlo: correlation of the normal scores (Gaussian copula); "
+                                              "latin_hypercube: target rank (Spearman) correlation (Iman-Conover)")
 
 
 class StudySpec(_Strict):
@@ -83,6 +95,8 @@ class StudySpec(_Strict):
                                                         "saltelli: N base samples (a power of 2), N (2k + 2) cases")
     seed: int = Field(0, ge=0, description="seed of numpy.random.default_rng for the sampled values")
     vary: Annotated[list[VaryEntry], Field(strict=False, min_length=1)]
+    correlation: Annotated[list[CorrelationEntry], Field(strict=False)] = Field(
+        default_factory=list, description="pairwise correlations between sampled keys: [{keys: [A, B], r: R}, ...]")
     power: PowerSpec = PowerSpec()
 
 
@@ -102,12 +116,23 @@ class Study:
     base_data: dict                # base config + set, as a plain mapping (resolved)
     cases: list[Case] = field(default_factory=list)
     columns: list[str] = field(default_factory=list)    # the varied-value columns of study.csv
+    from_fit: Any = None           # cgfem.study.from_fit.FitDraws of a from_fit entry (None without)
+
+    @property
+    def kind(self) -> str:
+        """parameter_uncertainty (vary holds only from_fit), grid, sensitivity (saltelli) or variability."""
+        if all(e.from_fit is not None for e in self.spec.vary):
+            return "parameter_uncertainty"
+        return {"grid": "grid", "saltelli": "sensitivity"}.get(self.spec.design, "variability")
 
     def resolved_yaml(self) -> str:
         """study.resolved.yaml: the spec with defaults, the resolved base config and the case count."""
         data = self.spec.model_dump(mode="json", by_alias=True, exclude_none=True)
+        data["kind"] = self.kind
         data["cases"] = len(self.cases)
         data["value_columns"] = list(self.columns)
+        if self.from_fit is not None:
+            data["from_fit"] = self.from_fit.record()
         if self.spec.design == "saltelli":
             from cgfem.study.sensitivity import saltelli_record
 
@@ -162,9 +187,17 @@ def load_study_dict(data: dict, root: Path | str = ".", path: Path | None = None
     base_cfg = load_config_dict(merged)            # base + set
     base_data = base_cfg.model_dump(mode="json")
     problems = _check_vary(spec, base_data)
+    fit_draws = None
+    for i, e in enumerate(spec.vary):
+        if e.from_fit is not None and not problems:
+            from cgfem.study.from_fit import load_from_fit
+
+            fit_draws, more = load_from_fit(Path(root) / e.from_fit, f"vary[{i}]")
+            problems += more or _check_fit_keys(spec, fit_draws, f"vary[{i}]")
+    problems += _check_correlation(spec, [*fit_draws.keys, *fit_draws.fixed] if fit_draws else ())
     if problems:
         raise ConfigError(problems)
-    study = Study(spec, path, base_path, base_data)
+    study = Study(spec, path, base_path, base_data, from_fit=fit_draws)
     _build_cases(study)
     return study
 
@@ -199,8 +232,16 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
     seen: dict[str, int] = {}
     balancers = set()
     varied_fractions = []
+    n_fit = 0
     for i, e in enumerate(spec.vary):
         at = f"vary[{i}]"
+        if e.from_fit is not None:
+            n_fit += 1
+            problems += _check_from_fit_entry(at, e, spec, n_fit)
+            continue
+        if e.key is None:
+            problems.append(f"{at}.key: expected a dotted config key (or from_fit: FIT_DIR), got nothing")
+            continue
         msg = unknown_key(e.key)
         if msg:
             problems.append(f"{at}.key: {msg.split(': ', 1)[1]}, got {e.key!r}")
@@ -268,7 +309,7 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
         if spec.samples is None:
             problems.append(f"samples: expected the number of sampled specimens (>= 1) for design {spec.design}, "
                             f"got nothing")
-        if not any(e.distribution for e in spec.vary):
+        if not any(e.distribution or e.from_fit for e in spec.vary):
             problems.append(f"vary: expected at least one entry with a distribution for design {spec.design}, "
                             f"got only grid axes (use design grid)")
     if len(balancers) > 1:
@@ -279,6 +320,95 @@ def _check_vary(spec: StudySpec, base: dict) -> list[str]:
             problems.append(f"vary[{i}].key: expected the balancing constituent {c!r} not to be varied itself, "
                             f"got {spec.vary[i].key!r}")
     return problems
+
+
+def _check_from_fit_entry(at: str, e: VaryEntry, spec: StudySpec, n_fit: int) -> list[str]:
+    """A ``{from_fit: FIT_DIR}`` entry: no other field, one such entry, design monte_carlo (saltelli's own
+    check names it for that design)."""
+    extra = [k for k in ("key", "values", "distribution", "mean", "cv", "sd", "low", "high", "balance")
+             if getattr(e, k) is not None]
+    if extra:
+        return [f"{at}.{extra[0]}: expected no {extra[0]} with from_fit (the fit's keys and their distribution "
+                f"come from the fit), got {_fmt(getattr(e, extra[0]))}"]
+    if n_fit > 1:
+        return [f"{at}.from_fit: expected one from_fit entry in vary, got a second one ({e.from_fit!r})"]
+    if spec.design in ("grid", "latin_hypercube"):
+        return [f"{at}.from_fit: expected design monte_carlo with from_fit (the fit's keys are drawn jointly "
+                f"from a normal truncated by rejection, which keeps no Latin hypercube strata or grid), got "
+                f"design {spec.design}"]
+    return []
+
+
+def _check_fit_keys(spec: StudySpec, fd, at: str) -> list[str]:
+    """The fit's keys (drawn or kept) are not varied or set elsewhere in the study."""
+    problems = []
+    for key in [*fd.keys, *fd.fixed]:
+        if key in spec.set_:
+            problems.append(f"{at}.from_fit: expected the fit's keys not fixed in set, got {key!r} (remove it "
+                            f"from set)")
+        others = [j for j, e in enumerate(spec.vary) if e.key == key]
+        if others:
+            problems.append(f"vary[{others[0]}].key: expected a key the fit of {at}.from_fit does not hold, got "
+                            f"{key!r} (the fit draws it)")
+    return problems
+
+
+def _check_correlation(spec: StudySpec, fit_keys=()) -> list[str]:
+    """The correlation section: sampled keys of vary, each pair once, a positive definite matrix."""
+    if not spec.correlation:
+        return []
+    import numpy as np
+
+    from cgfem.study.sampling import correlation_matrix, spearman_to_pearson
+
+    if spec.design == "grid":
+        return [f"correlation: expected no correlation with design grid (a grid has no sampled keys), got "
+                f"{len(spec.correlation)} entries"]
+    if spec.design == "saltelli":
+        return []                                    # saltelli_problems names it
+    sampled = [e.key for e in spec.vary if e.distribution is not None]
+    grid = {e.key for e in spec.vary if e.values is not None}
+    problems, pairs, seen = [], [], {}
+    for i, c in enumerate(spec.correlation):
+        at = f"correlation[{i}]"
+        a, b = c.keys
+        bad = False
+        for j, k in enumerate(c.keys):
+            if k not in sampled:
+                what = ("a grid axis" if k in grid else
+                        "a key the fit of from_fit draws (its covariance gives its correlations)"
+                        if k in fit_keys else "a key vary does not sample")
+                problems.append(f"{at}.keys[{j}]: expected a key of vary with a distribution, got {k!r}, {what}")
+                bad = True
+        if bad:
+            continue
+        if a == b:
+            problems.append(f"{at}.keys: expected two different keys, got {a!r} twice")
+            continue
+        pair = frozenset((a, b))
+        if pair in seen:
+            problems.append(f"{at}.keys: expected each pair of keys once, got {a!r}, {b!r} again (also "
+                            f"correlation[{seen[pair]}])")
+            continue
+        seen[pair] = i
+        pairs.append((a, b, c.r))
+    if problems:
+        return problems
+    keys = [k for k in sampled if any(k in p[:2] for p in pairs)]
+    R = correlation_matrix(keys, pairs)
+    w = np.linalg.eigvalsh(R)
+    if w.min() <= 1e-10:
+        return [f"correlation: expected a positive definite correlation matrix of {', '.join(keys)}, got one with "
+                f"the eigenvalue {w.min():.3g} (these pairwise correlations contradict each other)"]
+    if spec.design == "latin_hypercube":
+        wp = np.linalg.eigvalsh(spearman_to_pearson(R))
+        if wp.min() <= 1e-10:
+            return [f"correlation: expected rank correlations a normal copula can have, got normal-score "
+                    f"correlations 2 sin(pi r / 6) with the eigenvalue {wp.min():.3g}"]
+        if spec.samples is not None and spec.samples <= len(sampled):
+            return [f"samples: expected more samples than the {len(sampled)} sampled keys for a correlated "
+                    f"latin_hypercube (Iman-Conover), got {spec.samples}"]
+    return []
 
 
 def _check_distribution(at: str, e: VaryEntry, info) -> list[str]:
@@ -375,10 +505,17 @@ def _build_cases(study: Study) -> None:
                if spec.design == "saltelli" else f"{len(points)} grid points x {n_samples} samples")
         raise ConfigError(f"vary: expected at most {MAX_CASES} cases, got {n_cases} ({how})")
     n_draw = spec.samples if spec.design == "saltelli" else n_samples     # saltelli: N base samples
-    draws = (sample_values([_dist(e, bounds(e.key)) for e in sampled], spec.design, n_draw, spec.seed)
+    corr = None
+    if spec.correlation:
+        from cgfem.study.sampling import correlation_matrix
+
+        corr = correlation_matrix([e.key for e in sampled], [(*c.keys, c.r) for c in spec.correlation])
+    draws = (sample_values([_dist(e, bounds(e.key)) for e in sampled], spec.design, n_draw, spec.seed, corr)
              if sampled else None)
+    fd = study.from_fit
+    fit_values = fd.draw(n_samples, spec.seed) if fd is not None else None
     balance = next((e.balance for e in spec.vary if e.balance), None)
-    columns = [e.key for e in spec.vary]
+    columns = [k for e in spec.vary for k in ([e.key] if e.from_fit is None else fd.keys)]
     bal_key = f"specimen.composition.{balance}.volume_fraction" if balance else None
     if bal_key:
         columns.append(bal_key)
@@ -392,9 +529,13 @@ def _build_cases(study: Study) -> None:
             for e in spec.vary:
                 if e.values is not None:
                     values[e.key] = point[grid.index(e)]
+                elif e.from_fit is not None:
+                    values.update({k: float(v) for k, v in zip(fd.keys, fit_values[s])})
                 else:
                     values[e.key] = float(draws[s, sampled.index(e)])
             data = copy.deepcopy(study.base_data)
+            for key, value in (fd.fixed.items() if fd is not None else ()):
+                set_value(data, key, value)          # a key the fit cannot determine: the fitted config's value
             data["name"] = f"{spec.name}_case_{index:04d}"
             if "solver.threads" not in spec.set_:
                 data["solver"]["threads"] = 1
@@ -424,7 +565,7 @@ def _build_cases(study: Study) -> None:
 
 
 # ------------------------------------------------------------------------------------------- messages
-_STUDY_FIELDS = {"": StudySpec, "vary": VaryEntry, "power": PowerSpec}
+_STUDY_FIELDS = {"": StudySpec, "vary": VaryEntry, "power": PowerSpec, "correlation": CorrelationEntry}
 
 
 def _messages(exc: ValidationError) -> list[str]:
