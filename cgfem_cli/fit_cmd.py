@@ -92,8 +92,10 @@ def fit(data, config, params, overrides, out, select, max_evaluations, threads, 
     if pilot is not None:
         click.echo("pilot spreads (pooled CV over the days, degrees of freedom):")
         for p in pilot.pooled().values():
-            cv = f"{100 * p.cv:6.2f} %" if math.isfinite(p.cv) else "   n/a  "
-            zero = f" (zero mean on day {', '.join(map(str, p.zero_mean_days))})" if p.zero_mean_days else ""
+            cv = f"{100 * p.cv:6.2f} %" if math.isfinite(p.cv) else "   none "
+            zero = (f" (mean indistinguishable from 0 on day {', '.join(map(str, p.zero_mean_days))}"
+                    + ("" if math.isfinite(p.cv) else ": cgfem power --pilot uses its pooled SD") + ")"
+                    if p.zero_mean_days else "")
             click.echo(f"  {p.outcome:34s} CV_p = {cv}, df = {p.df}{zero}")
     for note in result.notes:
         click.echo(f"note: {note}")

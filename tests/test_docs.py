@@ -257,6 +257,37 @@ def test_the_docs_show_command_lines():
     assert ("design", "min-precompression") in shown and ("design", "max-velocity") in shown
 
 
+def _with_stand_in_fit(study_file: Path, tmp_path: Path) -> Path:
+    """A study file whose `from_fit` folder the page's earlier `cgfem fit` command writes (results/ is
+    not in the repository): a copy in tmp_path with a stand-in fit.json (the growth rates at the base
+    config's values, SE 10 %), its base path made absolute. Other study files unchanged."""
+    import json
+
+    import yaml
+
+    data = yaml.safe_load(study_file.read_text(encoding="utf-8"))
+    fits = [e["from_fit"] for e in data.get("vary", []) if isinstance(e, dict) and "from_fit" in e]
+    if not fits or (study_file.parent / fits[0] / "fit.json").is_file():
+        return study_file
+    from cgfem.config import load_config
+    from cgfem.config.keys import get
+
+    base = load_config(study_file.parent / data["base"])
+    keys = [f"protocol.growth.rates_percent_per_day.{g}.{c}" for g in ("unstimulated", "stimulated") for c in ("pg", "col")]
+    est = [float(get(base, k)) for k in keys]
+    (tmp_path / "fit").mkdir()
+    (tmp_path / "fit" / "fit.json").write_text(json.dumps({
+        "parameters": [{"key": k, "initial": e, "estimate": e, "standard_error": 0.1 * e, "identifiable": True}
+                       for k, e in zip(keys, est)],
+        "correlation": {"keys": keys, "matrix": [[float(i == j) for j in range(4)] for i in range(4)]}}))
+    data["base"] = str(study_file.parent / data["base"])
+    data["vary"] = [{"from_fit": str(tmp_path / "fit")} if isinstance(e, dict) and "from_fit" in e else e
+                    for e in data["vary"]]
+    copy = tmp_path / study_file.name
+    copy.write_text(yaml.safe_dump(data))
+    return copy
+
+
 @pytest.mark.parametrize("page,words", COMMAND_LINES, ids=[f"{_rel(p)}: {' '.join(w[:3])}" for p, w in COMMAND_LINES])
 def test_shown_command_lines_parse_and_validate(page, words, tmp_path, monkeypatch):
     """Each line names real commands and options with valid values; a shipped config with its --set
@@ -284,7 +315,8 @@ def test_shown_command_lines_parse_and_validate(page, words, tmp_path, monkeypat
     if cmd.name == "study" and (ROOT / params["study_file"]).is_file():
         extra = [*sum((["--set", o] for o in overrides), []),
                  *(["--samples", str(params["samples"])] if params.get("samples") else [])]
-        res = runner.invoke(cli, ["study", str(params["study_file"]), "--dry-run", "--out",
+        study_file = _with_stand_in_fit(ROOT / params["study_file"], tmp_path)
+        res = runner.invoke(cli, ["study", str(study_file), "--dry-run", "--out",
                                   str(tmp_path / "study"), *extra])
         assert res.exit_code == 0, res.output
         assert not (tmp_path / "study").exists()

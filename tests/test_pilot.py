@@ -258,6 +258,25 @@ def test_bad_pilot_is_one_line_exit_2_nothing_written(text, where, tmp_path):
     assert sorted(p.name for p in study.iterdir()) == before
 
 
+def test_pilot_spread_on_zero_mean_days():
+    """A day whose pilot mean is indistinguishable from zero keeps its own SD; an outcome without any
+    day of nonzero mean has no CV and its pooled SD applies on every day (with the 80 % upper limit)."""
+    from cgfem.study.power import PilotSpreads, sd_upper
+
+    sp = PilotSpreads({"release.edge_lift_um": (float("nan"), 0, {0: (12.0, 3), 12: (30.0, 5)}),
+                       "slices.total.gag_per_wwi": (0.2, 6, {0: (0.004, 3)})}, {})
+    pooled = math.sqrt((3 * 12.0 ** 2 + 5 * 30.0 ** 2) / 8)
+    for day in (0, 6, 12):
+        assert sp.spread("release.edge_lift_um", day) == ("sd", pytest.approx(pooled, rel=1e-14), 8)
+        assert float(sp.sd("release.edge_lift_um", day, 40.0)) == pytest.approx(pooled, rel=1e-14)
+    assert float(sp.sd("release.edge_lift_um", 6, 40.0, upper=True)) == pytest.approx(
+        pooled * math.sqrt(8 / _chi2_quantile(0.2, 8)), rel=1e-9)
+    assert sp.spread("slices.total.gag_per_wwi", 0) == ("sd", 0.004, 3)
+    assert sp.spread("slices.total.gag_per_wwi", 6) == ("cv", 0.2, 6)
+    np.testing.assert_allclose(sp.sd("slices.total.gag_per_wwi", 6, np.array([0.03, -0.04])), [0.006, 0.008])
+    assert sp.sd("release.height_mm", 6, 0.3) is None and sd_upper(1.0, 8) > 1.0
+
+
 def test_fit_measure_option_selects_rows_and_names_a_missing_measure(tmp_path):
     cfgfile = tmp_path / "c.yaml"
     cfgfile.write_text(yaml.safe_dump(json.loads(_cfg().model_dump_json())))
@@ -479,3 +498,30 @@ def test_cli_power_with_pilot_prints_n_upper_and_assurance(tmp_path):
     t = pd.read_csv(study / "power.csv")
     for col in ("sd_source", "cv_pilot", "df_pilot", "n_upper", "assurance", "n_assurance"):
         assert col in t.columns
+
+
+@pytest.mark.filterwarnings("ignore::ResourceWarning", "ignore::pytest.PytestUnraisableExceptionWarning")
+def test_pilot_to_main_experiment_end_to_end(recovery, tmp_path):
+    """The workflow of docs/guide-pilot.md on a tiny specimen: the fit of a pilot (fixture), a
+    parameter-uncertainty study drawn from it (3 cases run), `cgfem power --pilot` with assurance."""
+    from cgfem.study.execute import run_study
+    from cgfem.study.spec import load_study
+
+    cfg, results = recovery
+    _seed, pilot_path, est, se, folder = results[-1]
+    base = folder / "config.fitted.yaml"
+    spec = {"name": "pu", "base": str(base), "set": {"postgrowth.days": [0, 3], "output.vtu": False},
+            "design": "monte_carlo", "samples": 3, "seed": 1, "vary": [{"from_fit": str(folder)}]}
+    path = tmp_path / "pu.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    st = load_study(path)
+    assert st.kind == "parameter_uncertainty"
+    res = run_study(st, tmp_path / "pu", workers=1, log=lambda m: None)
+    assert res.done == 3
+    out = CliRunner().invoke(cli, ["power", str(tmp_path / "pu"), "--pilot", str(pilot_path), "--no-figures"])
+    assert out.exit_code == 0, out.output
+    t = pd.read_csv(tmp_path / "pu" / "power.csv")
+    r = t[(t.outcome == "slices.total.gag_per_wwi") & (t.comparison == "day_vs_day0")].iloc[0]
+    assert r.sd_source == "pilot" and r.df_pilot == 14 and 0 < r.assurance <= 1 and r.n_upper >= r.n_per_group
+    drawn = pd.read_csv(tmp_path / "pu" / "study.csv")[list(STIM)].to_numpy()
+    assert np.all(np.abs(drawn - est) < 5 * se)

@@ -313,6 +313,8 @@ def test_studies_without_the_new_keys_are_unchanged():
     """The shipped studies give the same cases as the independent draws (no correlation section)."""
     st = load_study(CONFIGS / "study_power_shear.yaml", samples=5)
     assert st.kind == "variability" and st.from_fit is None
+    resolved = yaml.safe_load(st.resolved_yaml())      # as before the new keys (a --resume still matches)
+    assert "kind" not in resolved and "correlation" not in resolved and "from_fit" not in resolved
     from cgfem.config.keys import bounds
     from cgfem.study.spec import _dist
 

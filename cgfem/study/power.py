@@ -21,8 +21,10 @@ Pilot spreads (``cgfem power --pilot PILOT.csv``, :class:`PilotSpreads` from
 :class:`cgfem.fit.pilot.Pilot`): for an outcome the pilot measured, the group SD on any day is
 CV_p x that day's model mean (the pilot's values already contain the assay error: no measurement
 SD is added; on a day the pilot measured with a mean indistinguishable from zero, that day's pilot
-SD), ``sd_source`` = pilot, ``cv_pilot`` and ``df_pilot`` its pooled CV and degrees of freedom
-(of group b's outcome; a drain-vs-supply row takes slice S's own CV for group a). Paired rows take
+SD; for an outcome whose every pilot day has such a mean, no CV exists and its pooled SD applies on
+every day), ``sd_source`` = pilot, ``cv_pilot`` and ``df_pilot`` its pooled CV (empty where an SD
+applies) and degrees of freedom (of group b's outcome; a drain-vs-supply row takes slice S's own CV
+for group a). Paired rows take
 the SD of within-disk differences from the pilot where it has them (D - S, day d - day 0, pooled
 over the pilot's days). ``n_upper`` uses the one-sided 80 % upper confidence limit of the SD,
 CV_p sqrt(df / chi2_{0.20, df}) with chi2_{0.20, df} the 20th percentile (Browne, J Appl Stat 22
@@ -144,26 +146,29 @@ def sd_upper(sd: float, df: int, percentile: float = UPPER_PERCENTILE) -> float:
     return float(sd * math.sqrt(df / stats.chi2.ppf(percentile, df)))
 
 
-def assurance(n, delta, sd_a, sd_b, alpha: float, paired: bool = False) -> float:
+def assurance(n, delta, sd_a, sd_b, alpha: float, paired: bool = False):
     """The mean power over cases (arrays `delta`, `sd_a`, `sd_b`; `sd_b` unused when paired, where
-    `sd_a` is the SD of the differences) at n specimens per group."""
+    `sd_a` is the SD of the differences) at n specimens per group; an array `n` gives one assurance
+    per n."""
     delta = np.atleast_1d(np.asarray(delta, dtype=float))
     sd_a = np.broadcast_to(np.asarray(sd_a, dtype=float), delta.shape)
     sd_b = np.broadcast_to(np.asarray(sd_b, dtype=float), delta.shape)
+    scalar = np.ndim(n) == 0
+    nn = np.atleast_1d(np.asarray(n, dtype=float))[:, None]          # (n values, cases)
     scale = sd_a if paired else np.hypot(sd_a, sd_b)
     with np.errstate(divide="ignore", invalid="ignore"):
-        pw = (power_paired(n, delta, sd_a, alpha) if paired else power_two_sample(n, delta, sd_a, sd_b, alpha))
+        pw = (power_paired(nn, delta, sd_a, alpha) if paired else power_two_sample(nn, delta, sd_a, sd_b, alpha))
     pw = np.where(scale > 0, pw, np.where(delta != 0, 1.0, alpha))    # no spread: certain unless no effect
-    return float(np.mean(pw))
+    out = np.mean(pw, axis=1)
+    return float(out[0]) if scalar else out
 
 
 def n_assurance(delta, sd_a, sd_b, alpha: float = 0.05, power: float = 0.8, n_max: int = 30,
                 paired: bool = False) -> int | None:
     """The smallest n in 2..n_max whose assurance reaches `power`, or None."""
-    for n in range(2, int(n_max) + 1):
-        if assurance(n, delta, sd_a, sd_b, alpha, paired) >= power:
-            return n
-    return None
+    n = np.arange(2, int(n_max) + 1)
+    ok = np.flatnonzero(assurance(n, delta, sd_a, sd_b, alpha, paired) >= power)
+    return int(n[ok[0]]) if ok.size else None
 
 
 @dataclass
@@ -184,18 +189,28 @@ class PilotSpreads:
                 cv[p.outcome] = (p.cv, p.df, zero)
         return cls(cv, {key: (q.sd, q.df) for key, q in pilot.paired().items()})
 
-    def sd(self, outcome: str, day: int, mean, upper: bool = False):
-        """The group SD of `outcome` on `day` at model mean(s) `mean` (None: no pilot spread)."""
+    def spread(self, outcome: str, day: int):
+        """(kind, value, df) of `outcome` on `day`: ("cv", CV_p, df), ("sd", SD, df) for a pilot day
+        whose mean is zero, or, for an outcome without any day of nonzero mean, ("sd", the pooled SD
+        of its days, their df); None without pilot spread."""
         if outcome not in self.cv:
             return None
         cv, df, zero = self.cv[outcome]
-        if day in zero:
-            sd, dfz = zero[day]
-            return np.full_like(np.asarray(mean, dtype=float), sd_upper(sd, dfz) if upper else sd)
-        if not math.isfinite(cv):
+        if math.isfinite(cv):
+            return ("sd", *zero[day]) if day in zero else ("cv", cv, df)
+        dfs = sum(d for _, d in zero.values())
+        return "sd", math.sqrt(sum(d * sd ** 2 for sd, d in zero.values()) / dfs), dfs
+
+    def sd(self, outcome: str, day: int, mean, upper: bool = False):
+        """The group SD of `outcome` on `day` at model mean(s) `mean` (None: no pilot spread);
+        `upper`: with the one-sided 80 % upper confidence limit of the CV or SD."""
+        sp = self.spread(outcome, day)
+        if sp is None:
             return None
-        c = sd_upper(cv, df) if upper else cv
-        return c * np.abs(np.asarray(mean, dtype=float))
+        kind, v, df = sp
+        v = sd_upper(v, df) if upper else v
+        m = np.asarray(mean, dtype=float)
+        return v * np.abs(m) if kind == "cv" else np.full_like(m, v)
 
 
 # ----------------------------------------------------------------------------------------- inputs
@@ -256,12 +271,11 @@ def _pilot_row(r: dict, outcome_a: str, day_a: int, outcome: str, day: int, pair
     if sa is None or sb is None:
         return
     ua, ub = pl.sd(outcome_a, day_a, r["mean_a"], True), pl.sd(outcome, day, r["mean_b"], True)
-    cv, df, zero = pl.cv[outcome]
+    kind, v, df = pl.spread(outcome, day)
     delta = r["effect"]
     n = n_per_group(delta, float(sa), float(sb), opt.alpha, opt.power, opt.n_max)
     r.update({"sd_a": float(sa), "sd_b": float(sb), "measurement_sd": 0.0, "n_per_group": n,
-              "sd_source": "pilot", "cv_pilot": cv if day not in zero else float("nan"),
-              "df_pilot": df if day not in zero else zero[day][1],
+              "sd_source": "pilot", "cv_pilot": v if kind == "cv" else float("nan"), "df_pilot": df,
               "n_upper": n_per_group(delta, float(ua), float(ub), opt.alpha, opt.power, opt.n_max)})
     if opt.uncertainty and pairs is not None and len(pairs[0]):
         xa, xb = pairs

@@ -128,7 +128,10 @@ class Study:
     def resolved_yaml(self) -> str:
         """study.resolved.yaml: the spec with defaults, the resolved base config and the case count."""
         data = self.spec.model_dump(mode="json", by_alias=True, exclude_none=True)
-        data["kind"] = self.kind
+        if not data.get("correlation"):
+            data.pop("correlation", None)     # a study without the section resolves as before it existed
+        if self.kind == "parameter_uncertainty":
+            data["kind"] = self.kind
         data["cases"] = len(self.cases)
         data["value_columns"] = list(self.columns)
         if self.from_fit is not None:
