@@ -500,6 +500,26 @@ def test_cli_power_with_pilot_prints_n_upper_and_assurance(tmp_path):
         assert col in t.columns
 
 
+def test_cli_power_bad_pilot_arguments_are_one_line_exit_2_nothing_written(tmp_path):
+    """No such pilot file; a DATA.csv instead of a pilot; a study folder without its base config."""
+    study = _synthetic_study_folder(tmp_path / "s", _cfg(days=12))
+    data = tmp_path / "data.csv"
+    data.write_text("day,measure,slice,value,sd\n12,gag_per_wwi,total,0.03,0.001\n")
+    cases = [([str(tmp_path / "none.csv")], "no such pilot file"),
+             ([str(data)], "missing column(s) specimen")]
+    for args, where in cases:
+        line = _one_error_line(CliRunner().invoke(cli, ["power", str(study), "--pilot", *args]))
+        assert where in line, line
+        assert not (study / "power.csv").exists()
+    resolved = yaml.safe_load((study / "study.resolved.yaml").read_text())
+    del resolved["base_config"]
+    (study / "study.resolved.yaml").write_text(yaml.safe_dump(resolved))
+    line = _one_error_line(CliRunner().invoke(cli, ["power", str(study), "--pilot",
+                                                    str(write_pilot(tmp_path / "p.csv", _pilot_rows()))]))
+    assert "study.resolved.yaml: expected the study's base_config" in line
+    assert not (study / "power.csv").exists()
+
+
 @pytest.mark.filterwarnings("ignore::ResourceWarning", "ignore::pytest.PytestUnraisableExceptionWarning")
 def test_pilot_to_main_experiment_end_to_end(recovery, tmp_path):
     """The workflow of docs/guide-pilot.md on a tiny specimen: the fit of a pilot (fixture), a
