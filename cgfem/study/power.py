@@ -24,9 +24,8 @@ SD is added; on a day the pilot measured with a mean indistinguishable from zero
 SD; for an outcome whose every pilot day has such a mean, no CV exists and its pooled SD applies on
 every day), ``sd_source`` = pilot, ``cv_pilot`` and ``df_pilot`` its pooled CV (empty where an SD
 applies) and degrees of freedom (of group b's outcome; a drain-vs-supply row takes slice S's own CV
-for group a). Paired rows take
-the SD of within-disk differences from the pilot where it has them (D - S, day d - day 0, pooled
-over the pilot's days). ``n_upper`` uses the one-sided 80 % upper confidence limit of the SD,
+for group a). Paired rows take the SD of within-disk differences from the pilot where it has them
+(D - S, day d - day 0, pooled over the pilot's days). ``n_upper`` uses the one-sided 80 % upper confidence limit of the SD,
 CV_p sqrt(df / chi2_{0.20, df}) with chi2_{0.20, df} the 20th percentile (Browne, J Appl Stat 22
 (1995) 1001-1009). For a parameter-uncertainty study (``kind: parameter_uncertainty``: every case
 one plausible parameter set drawn from a fit), ``assurance`` is the mean over the done cases of the
