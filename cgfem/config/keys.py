@@ -9,8 +9,8 @@ Values: ``get(obj, key, default)`` on a :class:`Config` (attributes) or a plain 
 created; a mapping value is merged into an existing section), ``short_name(key)`` (its last two parts).
 Schema: ``section(dotted)`` (the section model at a dotted path), ``schema_field(key)`` (the pydantic field
 of a key holding a value, None for sections and unknown keys), ``leaf_keys()``,
-``unknown_key(key)`` (None, or the one-line message with a did-you-mean), ``key_type(key)`` and
-``bounds(key)``.
+``unknown_key(key)`` (None, or the one-line message with a did-you-mean), ``key_type(key)``,
+``per_day_marker(key)`` and ``bounds(key)``.
 
 >>> get({"a": {"b": 1}}, "a.b"), get({"a": {}}, "a.b", None)
 (1, None)
@@ -36,8 +36,8 @@ from pydantic.fields import FieldInfo
 
 from cgfem.config.schema import Config, PerDay
 
-__all__ = ["Bounds", "bounds", "did_you_mean", "get", "key_type", "leaf_keys", "schema_field", "section",
-           "set_value", "short_name", "unknown_key"]
+__all__ = ["Bounds", "bounds", "did_you_mean", "get", "key_type", "leaf_keys", "per_day_marker", "schema_field",
+           "section", "set_value", "short_name", "unknown_key"]
 
 _MISSING = object()
 
@@ -171,9 +171,16 @@ def _parts(annotation: Any) -> tuple[list[Any], list[Any]]:
     return [annotation], []
 
 
+def per_day_marker(key_or_field: str | FieldInfo) -> PerDay | None:
+    """The :class:`cgfem.config.schema.PerDay` marker of a per-day key (its bound and whether a list
+    holds one value per day or per growth increment), None for other keys."""
+    return next((m for m in _info(key_or_field).metadata if isinstance(m, PerDay)), None)
+
+
 def key_type(key_or_field: str | FieldInfo) -> str:
     """What a key holds: 'float' (a real number, possibly null), 'int', 'bool', 'str', 'literal'
-    (one of fixed words), 'per_day' (a number or a list of per-day numbers), 'list' or 'other'."""
+    (one of fixed words), 'per_day' (a number or a list of per-day or per-increment numbers), 'list'
+    or 'other'."""
     info = _info(key_or_field)
     if any(isinstance(m, PerDay) for m in info.metadata):
         return "per_day"

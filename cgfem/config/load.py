@@ -151,7 +151,8 @@ def _messages(exc: ValidationError) -> list[str]:
         key = _dotted(err["loc"])
         if err["type"] == "cgfem_cross":
             for sub, msg in err["ctx"]["problems"]:
-                full = ".".join(p for p in (key, sub) if p) or "config"
+                # a sub key "[t]" names entry t of a list key
+                full = (key + sub if sub.startswith("[") else ".".join(p for p in (key, sub) if p)) or "config"
                 lines.append(f"{full}: {msg}")
         else:
             lines.append(f"{key or 'config'}: {_describe(err, key)}")

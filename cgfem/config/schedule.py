@@ -8,13 +8,17 @@ precompression goes to height(0); after the growth of day d the specimen is re-e
 height(d) and, if height(d + 1) differs, the platen is moved drained to height(d + 1), so that
 `checkpoints/day_{d+1}` is the state in which day d + 1's permeation starts. The day index alone
 decides both values, so a resumed run repeats an uninterrupted one.
+
+The growth rates `protocol.growth.rates_percent_per_day.<unstimulated|stimulated>.<pg|col>` are per
+increment: one number or a list of `protocol.growth.days` values, entry t for the increment from day t
+to t + 1 (the marker's ``per = "increment"``); :mod:`cgfem.growth.params` reads them.
 """
 
 from __future__ import annotations
 
 import copy
 
-from cgfem.config.keys import get, key_type, leaf_keys, set_value
+from cgfem.config.keys import get, key_type, leaf_keys, per_day_marker, set_value
 
 __all__ = ["PER_DAY_KEYS", "per_day_value", "platen_height_mm", "resume_views", "schedule_table",
            "velocity_um_per_s"]
@@ -24,7 +28,8 @@ PER_DAY_KEYS = tuple(k for k in leaf_keys() if key_type(k) == "per_day")
 
 
 def per_day_value(value: float | tuple[float, ...], day: int) -> float:
-    """The value of a per-day key on `day` (a scalar applies to every day)."""
+    """The value of a per-day key on `day` (or of a per-increment key for increment `day`; a scalar
+    applies to every day)."""
     return float(value[day]) if isinstance(value, tuple) else float(value)
 
 
@@ -45,10 +50,12 @@ def schedule_table(cfg) -> list[tuple[int, float, float]]:
 
 
 def _expand(dump: dict, cfg, n_days: int) -> dict:
-    """`dump` (cfg.model_dump()) with the per-day keys as lists over days 0 .. n_days."""
+    """`dump` (cfg.model_dump()) with the per-day keys as lists over days 0 .. n_days (the
+    per-increment keys over increments 0 .. n_days - 1)."""
     out = copy.deepcopy(dump)
     for key in PER_DAY_KEYS:
-        set_value(out, key, [per_day_value(get(cfg, key), d) for d in range(n_days + 1)])
+        n = per_day_marker(key).values(n_days)
+        set_value(out, key, [per_day_value(get(cfg, key), d) for d in range(n)])
     return out
 
 

@@ -84,18 +84,59 @@ def _per_day(bound: str, limit: float):
     return check
 
 
+def _per_increment(bound: str, limit: float):
+    """A `before` validator for keys that take one number or a list with one number per growth
+    increment (entry t: the increment from day t to t + 1; the length is checked against
+    protocol.growth.days in `Growth`). A bad entry is named by its index (``key[t]: expected a
+    number > ..., got ...``)."""
+    import math
+
+    cmp = (lambda v: v >= limit) if bound == ">=" else (lambda v: v > limit)
+    ok = lambda v: math.isfinite(v) and cmp(v)          # noqa: E731  (finite numbers only)
+    number = f"a number {bound} {_fmt(limit)}"
+
+    def show(v: Any) -> str:
+        return _fmt(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
+
+    def check(value: Any) -> Any:
+        if isinstance(value, (list, tuple)):
+            if not value:
+                raise PydanticCustomError("cgfem", "expected {what} or a list of protocol.growth.days such "
+                                          "numbers (one per growth increment), got an empty list",
+                                          {"what": number})
+            for t, v in enumerate(value):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v) or v != v:
+                    _raise_problems([(f"[{t}]", f"expected {number}, got {show(v)}")])
+            return tuple(float(v) for v in value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not ok(value) or value != value:
+            raise PydanticCustomError("cgfem", "expected {what} or a list of protocol.growth.days such numbers "
+                                      "(one per growth increment), got {got}", {"what": number, "got": show(value)})
+        return value
+
+    return check
+
+
 @dataclass(frozen=True)
 class PerDay:
-    """Marks a key that takes one number or a list of per-day numbers (days 0..N), each
-    ``bound`` (``>=`` or ``>``) ``limit``; validates it (the `before` check of :func:`_per_day`) and
-    carries the bound for :func:`cgfem.config.keys.bounds`. The day's value:
+    """Marks a key that takes one number or a list of per-day numbers, each ``bound`` (``>=`` or
+    ``>``) ``limit``; validates it (the `before` check of :func:`_per_day` or
+    :func:`_per_increment`) and carries the bound for :func:`cgfem.config.keys.bounds`.
+    ``per = "day"``: protocol.growth.days + 1 values, days 0..N (the bioreactor schedule);
+    ``per = "increment"``: protocol.growth.days values, entry t for the growth increment from day t
+    to t + 1 (the growth rates). The value of day or increment t:
     :func:`cgfem.config.schedule.per_day_value`."""
 
     bound: str
     limit: float
+    per: str = "day"
+
+    def values(self, days: int) -> int:
+        """How many values a list of this key holds for protocol.growth.days = `days`."""
+        return days + 1 if self.per == "day" else days
 
     def __get_pydantic_core_schema__(self, source: Any, handler: GetCoreSchemaHandler) -> Any:
-        return core_schema.no_info_before_validator_function(_per_day(self.bound, self.limit), handler(source))
+        check = _per_day if self.per == "day" else _per_increment
+        return core_schema.no_info_before_validator_function(check(self.bound, self.limit), handler(source))
 
 
 # --------------------------------------------------------------------------- specimen, mesh
@@ -292,9 +333,16 @@ TABLE1 = {  # mass growth functions c^alpha (% of current mass per day), Table 1
 TABLE1_SHEAR_STIMULATED = {"pg": 3.35, "col": 0.59}  # Table 1, shear trigger, stimulated
 
 
+RATE_LIMIT = PerDay(">", -100.0, per="increment")     # a rate above -100 %/day (the mass stays > 0)
+
+
 class Rates(_Section):
-    pg: float = Field(gt=-100, description="PG (GAG) mass growth function c^p (%/day), Table 1")
-    col: float = Field(gt=-100, description="COL mass growth function c^c (%/day), Table 1")
+    pg: Annotated[float | tuple[float, ...], RATE_LIMIT] = Field(
+        description="PG (GAG) mass growth function c^p (%/day), Table 1; or a list of protocol.growth.days "
+        "values, entry t for the increment from day t to t + 1")
+    col: Annotated[float | tuple[float, ...], RATE_LIMIT] = Field(
+        description="COL mass growth function c^c (%/day), Table 1; or a list of protocol.growth.days "
+        "values, entry t for the increment from day t to t + 1")
 
 
 class RatesPercentPerDay(_Section):
@@ -315,11 +363,15 @@ class Growth(_Section):
         "taylor", description="taylor: dF_g = (1 + c dt)^(1/3) I, Eq. (18); exp: exp(c dt)^(1/3) I, Eq. (9)")
     trigger: Trigger = Trigger()
     rates_percent_per_day: RatesPercentPerDay = RatesPercentPerDay()
-    rate_law: Literal["constant", "matrix_feedback"] = Field(
-        "constant", description="constant: the Table 1 rates; matrix_feedback: c = c_table (rho_a(day 0) / "
-        "rho_a)^n per element and constituent, rho_a = mass per stress-free (grown) element volume "
-        "(Discussion: rates may fall as matrix content rises)")
+    rate_law: Literal["constant", "matrix_feedback", "time_decay"] = Field(
+        "constant", description="constant: the Table 1 (or per-day) rates; matrix_feedback: c = c_table "
+        "(rho_a(day 0) / rho_a)^n per element and constituent, rho_a = mass per stress-free (grown) element "
+        "volume (Discussion: rates may fall as matrix content rises); time_decay: the increment from day t "
+        "to t + 1 uses c_table exp(-t dt_days / decay_days) (rates falling as the culture goes on); one "
+        "law at a time")
     feedback_exponent: float = Field(1.0, ge=0, description="matrix_feedback only: exponent n (-)")
+    decay_days: Annotated[float, Field(gt=0)] | None = Field(
+        None, description="time_decay only (required there): time constant tau of the rates (day)")
 
     @model_validator(mode="before")
     @classmethod
@@ -348,14 +400,30 @@ class Growth(_Section):
         if self.rate_law != "matrix_feedback" and self.feedback_exponent != 1.0:
             problems.append(("feedback_exponent", f"expected only with rate_law = matrix_feedback, got "
                                                   f"rate_law = {self.rate_law}"))
-        if self.increment == "taylor":
-            for state in ("unstimulated", "stimulated"):
-                for part in ("pg", "col"):
-                    rate = getattr(getattr(self.rates_percent_per_day, state), part)
-                    if 1 + rate / 100 * self.dt_days <= 0:
-                        problems.append((f"rates_percent_per_day.{state}.{part}",
-                                         f"expected 1 + rate/100 * dt_days > 0 for increment 'taylor' "
-                                         f"(dt_days = {_fmt(self.dt_days)}), got {_fmt(rate)}"))
+        if self.rate_law == "time_decay" and self.decay_days is None:
+            problems.append(("decay_days", "expected a number > 0 (the time constant, day) with rate_law = "
+                                           "time_decay, got nothing"))
+        if self.rate_law != "time_decay" and self.decay_days is not None:
+            problems.append(("decay_days", f"expected only with rate_law = time_decay (one rate law at a time), "
+                                           f"got rate_law = {self.rate_law}"))
+        for state in ("unstimulated", "stimulated"):
+            for part in ("pg", "col"):
+                key = f"rates_percent_per_day.{state}.{part}"
+                rate = getattr(getattr(self.rates_percent_per_day, state), part)
+                if isinstance(rate, tuple) and len(rate) != self.days:
+                    problems.append((key, f"expected a number or a list of protocol.growth.days = {self.days} "
+                                          f"values (one per growth increment, day t -> t + 1), got "
+                                          f"{len(rate)} values"))
+                    continue
+                if self.increment != "taylor":
+                    continue
+                # the time law only scales a rate towards 0, so the table value decides
+                for t, r in enumerate(rate if isinstance(rate, tuple) else (rate,)):
+                    if 1 + r / 100 * self.dt_days <= 0:
+                        at = f"{key}[{t}]" if isinstance(rate, tuple) else key
+                        problems.append((at, f"expected 1 + rate/100 * dt_days > 0 for increment 'taylor' "
+                                             f"(dt_days = {_fmt(self.dt_days)}), got {_fmt(r)}"))
+                        break
         _raise_problems(problems)
         return self
 

@@ -32,7 +32,8 @@ REL_STEP = 1e-3          # relative forward-difference step (cgfem.fit)
 
 # ----------------------------------------------------------------------------- parameters
 def check_params(keys, cfg) -> list[str]:
-    """The --param keys: numeric (float) config keys, each once; InputError otherwise."""
+    """The --param keys: numeric (float) config keys, each once; InputError otherwise. A per-day key
+    (e.g. a growth rate) is numeric where the config gives it one number (not a per-day list)."""
     if not keys:
         raise InputError("--param: expected at least one numeric config key to fit, got none")
     seen = []
@@ -41,12 +42,15 @@ def check_params(keys, cfg) -> list[str]:
         if unknown:
             raise InputError(f"--param {unknown}")
         info = schema_field(key)
-        if info is None or key_type(info) != "float":
+        if info is None or key_type(info) not in ("float", "per_day"):
             raise InputError(f"--param {key}: expected a numeric (float) config key, got a "
                              f"{'section' if info is None else 'non-float key'}")
         if get(cfg, key) is None:
             raise InputError(f"--param {key}: expected a key with a value in the config, got null "
-                             f"(e.g. the threshold of another trigger kind)")
+                             f"(e.g. the threshold of another trigger kind, or decay_days of another rate law)")
+        if isinstance(get(cfg, key), tuple):
+            raise InputError(f"--param {key}: expected a key with one number in the config, got a list of "
+                             f"{len(get(cfg, key))} per-day values")
         if key in seen:
             raise InputError(f"--param {key}: expected each key once, got it twice")
         seen.append(key)

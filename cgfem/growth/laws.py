@@ -1,5 +1,10 @@
 """Growth laws beyond the paper's constant Table 1 rates, and collagen remodeling.
 
+Per-increment rates and the time law (`protocol.growth.rate_law: time_decay`, tau =
+`protocol.growth.decay_days`): increment t (day t -> t + 1) uses the table rates
+c_t exp(-t dt / tau), c_t the configured value of that increment (:meth:`GrowthParams.table_rates`);
+every element takes them as the trigger selects, with no per-element factor.
+
 Matrix feedback (`protocol.growth.rate_law: matrix_feedback`, exponent n =
 `protocol.growth.feedback_exponent`): on each growth day, element e's rate of constituent a
 (PG counted as GAG, COL) is
@@ -40,11 +45,14 @@ if TYPE_CHECKING:
 __all__ = ["collagen_factor", "element_rates", "material_for_day"]
 
 
-def element_rates(sg, stimulated: np.ndarray, gp: GrowthParams) -> tuple[np.ndarray, np.ndarray]:
-    """(c_pg, c_col) per element in %/day for one growth increment of growth state `sg`."""
-    cp = np.where(stimulated, gp.stimulated.pg, gp.unstimulated.pg)
-    cc = np.where(stimulated, gp.stimulated.col, gp.unstimulated.col)
-    if gp.rate_law == "constant":
+def element_rates(sg, stimulated: np.ndarray, gp: GrowthParams, day: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(c_pg, c_col) per element in %/day for growth increment `day` (day -> day + 1) of growth state
+    `sg`: the table rates of that increment (per-increment lists, the time law:
+    :meth:`GrowthParams.table_rates`), times the matrix feedback factors under that law."""
+    r = gp.table_rates(day)
+    cp = np.where(stimulated, r[1, 0], r[0, 0])
+    cc = np.where(stimulated, r[1, 1], r[0, 1])
+    if gp.rate_law != "matrix_feedback":
         return cp, cc
     n = gp.feedback_exponent
     V = sg.V0 * np.linalg.det(sg.U)                       # stress-free (grown) volume, mm^3

@@ -78,11 +78,11 @@ class GrowthReport:
     residual_MPa: float
 
 
-def grow(sg: SpecimenGrowth, stimulated: np.ndarray, gp: GrowthParams, params, tol=1e-12, max_iter=50
-         ) -> tuple[SpecimenGrowth, GrowthReport]:
-    """One growth increment of every element (the EGR) with the growth parameters `gp` and the
-    material `params` (:class:`cgfem.constitutive.params.MaterialParams`)."""
-    cp, cc = element_rates(sg, stimulated, gp)         # Table 1, or the matrix-feedback law
+def grow(sg: SpecimenGrowth, stimulated: np.ndarray, gp: GrowthParams, params, tol=1e-12, max_iter=50,
+         day: int = 0) -> tuple[SpecimenGrowth, GrowthReport]:
+    """Growth increment `day` (day -> day + 1) of every element (the EGR) with the growth parameters
+    `gp` and the material `params` (:class:`cgfem.constitutive.params.MaterialParams`)."""
+    cp, cc = element_rates(sg, stimulated, gp, day)    # Table 1 (per increment, time law), or matrix feedback
     Jp = growth_increments(cp, gp.dt_days, gp.increment)
     Jc = growth_increments(cc, gp.dt_days, gp.increment)
     bad = ~((Jp > 0) & (Jc > 0) & np.isfinite(Jp) & np.isfinite(Jc))

@@ -37,9 +37,13 @@ from cgfem.protocol.progress import Progress
 from cgfem.config.schedule import platen_height_mm, velocity_um_per_s
 from cgfem.protocol.specimen import Specimen, build_specimen, centroid_fields
 
+#: the table rates (%/day) used for the growth increment that starts on the day (after the time law,
+#: before per-element feedback factors); empty on the last day, where no increment starts
+RATE_COLUMNS = ["rate_pg_unstimulated_percent_per_day", "rate_col_unstimulated_percent_per_day",
+                "rate_pg_stimulated_percent_per_day", "rate_col_stimulated_percent_per_day"]
 DAILY_COLUMNS = ["day", "pressure_drop_MPa", "supply_stress_zz_MPa", "max_tresca_MPa",
                  "stimulated_fraction", "max_compressive_strain", "newton_iterations", "wall_s",
-                 "velocity_um_per_s", "platen_height_mm"]
+                 "velocity_um_per_s", "platen_height_mm", *RATE_COLUMNS]
 PROFILE_COLUMNS = ["day", "layer", "z_mm", "pressure_MPa", "tresca_MPa", "stress_rr_MPa",
                    "stress_tt_MPa", "stress_zz_MPa", "stretch_zz", "flux_um_per_s",
                    "permeability_m2_per_Pa_s", "stimulated_fraction", "phi_s"]
@@ -168,9 +172,19 @@ def record_day(ctx: RunContext, state: DayState, x_perm, stats, wall):
     ctx.daily.append({**daily_row(state.day, sp, cf, p_sup, szz, stim, stats.newton_iterations,
                                   wall, half),
                       "velocity_um_per_s": velocity_um_per_s(cfg, state.day),
-                      "platen_height_mm": platen_height_mm(cfg, state.day)})
+                      "platen_height_mm": platen_height_mm(cfg, state.day),
+                      **rate_row(ctx.gp, state.day, cfg.protocol.growth.days)})
     ctx.profiles.extend(layer_profiles(state.day, sp, cf, stim, half))
     return cf, stim
+
+
+def rate_row(gp: GrowthParams, day: int, n_days: int) -> dict:
+    """The RATE_COLUMNS of `day`'s daily row: the table rates of increment `day` (None on the last
+    day: no increment starts there)."""
+    if day >= n_days:
+        return dict.fromkeys(RATE_COLUMNS)
+    (u_pg, u_col), (s_pg, s_col) = gp.table_rates(day)
+    return dict(zip(RATE_COLUMNS, map(float, (u_pg, u_col, s_pg, s_col))))
 
 
 def write_tables(ctx: RunContext):
@@ -202,7 +216,7 @@ def grow_and_reequilibrate(ctx: RunContext, state: DayState, stim) -> DayState:
     # collagen remodeling: the growth solve and the re-equilibration see the network of the
     # state with day + 1 increments (cgfem.growth.laws)
     apply_material_day(sp, ctx.gp, state.day + 1)
-    sg, rep = grow(state.growth, stim, ctx.gp, sp.params)
+    sg, rep = grow(state.growth, stim, ctx.gp, sp.params, day=state.day)
     ctx.timers.growth_solve += time.perf_counter() - t0
     t0 = time.perf_counter()
     h = platen_height_mm(cfg, state.day)
@@ -311,13 +325,17 @@ class RunFolder(Sink):
         from cgfem.protocol.recovery import find_resume_point
 
         run_dir, progress, sp, n_days = self.run_dir, ctx.progress, ctx.sp, ctx.cfg.protocol.growth.days
+        # a daily.csv written before the rate columns existed is whole without them: its days used
+        # the rates of the (checked unchanged) config, which fill them in
+        required = [c for c in DAILY_COLUMNS if c not in RATE_COLUMNS]
         rp = find_resume_point(run_dir, sp.model.nel, sp.model.ndof, ctx.cfg.mesh.n_thickness,
-                               DAILY_COLUMNS, PROFILE_COLUMNS, progress.log)
+                               required, PROFILE_COLUMNS, progress.log)
         path, state = rp.path, rp.state
         if state.day > n_days:
             raise InputError(f"{path.name} holds {state.day} growth increments, more than "
                              f"protocol.growth.days = {n_days}; resume with at least that many days")
-        ctx.daily, ctx.profiles = rp.daily, rp.profiles
+        ctx.daily = [{**r, **rate_row(ctx.gp, int(r["day"]), n_days)} for r in rp.daily]
+        ctx.profiles = rp.profiles
         ctx.vtu_entries = [e for e in read_pvd(run_dir / "vtu" / "specimen.pvd") if e[0] < state.day]
         progress.log(f"resuming from {path.name} (day {state.day})")
         return state, rp.warm, rp.warm_base

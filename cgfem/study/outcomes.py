@@ -1,7 +1,7 @@
 """The outcome table of a study: one row per case, one column per measured quantity and day.
 
 Column names: ``day<d>.daily.<column>`` (every column of ``tables/daily.csv`` but the day, the
-Newton count and the wall time), ``day<d>.slices.<S|M|D|total>.<column>`` (every column of
+Newton count and the wall time; the growth-rate columns, empty on the last day, only where given), ``day<d>.slices.<S|M|D|total>.<column>`` (every column of
 ``tables/slices.csv``) and ``day<d>.release.<column>`` (every column of ``tables/release.csv``
 but the wall time). Units are those of the run tables (in the column names).
 
@@ -48,7 +48,7 @@ def case_outcomes(run_dir: Path) -> dict[str, float]:
     for r in _rows(tables / "daily.csv"):
         d = int(float(r["day"]))
         for k, v in r.items():
-            if k not in DAILY_SKIP:
+            if k not in DAILY_SKIP and v != "":
                 out[f"day{d}.daily.{k}"] = _num(v)
     for r in _rows(tables / "slices.csv"):
         d = int(float(r["day"]))
@@ -85,7 +85,7 @@ def outcomes_from_tables(tables: dict) -> dict[str, float]:
     for r in _records(tables.get("daily")):
         d = int(r["day"])
         for k, v in r.items():
-            if k not in DAILY_SKIP:
+            if k not in DAILY_SKIP and not _missing(v):
                 out[f"day{d}.daily.{k}"] = _value(v)
     for r in _records(tables.get("slices")):
         d = int(r["day"])

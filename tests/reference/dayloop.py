@@ -8,7 +8,9 @@ Plain numpy/scipy on top of `material_1d` and `oned` (nothing imported from ``cg
    centroids selects each row's rates, J_g^alpha *= 1 + c^alpha dt (Eq. 18), H^p = I / g_p,
    H^c = F0c / g_c, phi_s_ref = sum_alpha phi_alpha J_g^alpha (Others constant). The 1D material is
    elastic, so a platen move between days and the drained re-equilibration need no separate step:
-   the day's state depends only on the grown rows, v[d] and h[d]. Two permeation solvers:
+   the day's state depends only on the grown rows, v[d] and h[d]. The rates may change by
+   increment: each of the four may be a list of `days` values (entry t for day t -> t + 1), and
+   `decay_days` = tau multiplies every rate of increment t by exp(-t dt / tau). Two permeation solvers:
    `exact` (the ODE of oned.solve_permeation) and `discrete` (the equations the linear FE reduces
    to in 1D, see `solve_discrete`).
 2. `stress_free_stretch`: the stress-free configuration diag(a, a, b) of one homogeneous element
@@ -82,12 +84,19 @@ class Day1D:
     Jc: np.ndarray
 
 
+def _rate(value, t: int) -> float:
+    """A rate of increment t: a number, or entry t of a per-increment list."""
+    return float(value[t]) if isinstance(value, (list, tuple)) else float(value)
+
+
 def schedule_loop_1d(mat: Material1D, *, n: int, days: int, dt: float, v_um_per_s, h_mm, H0: float,
                      phi: dict, rates: dict, trigger: str, threshold: float | None,
-                     scheme: str = "discrete") -> list[Day1D]:
+                     scheme: str = "discrete", decay_days: float | None = None) -> list[Day1D]:
     """The day loop of the module docstring. v_um_per_s, h_mm: per-day lists (days + 1 values).
     phi: day-0 volume fractions {gag, col, other}; rates: {"stimulated": (pg, col),
-    "unstimulated": (pg, col)} in %/day; trigger: none | tresca (difference) | permeation_velocity."""
+    "unstimulated": (pg, col)} in %/day, each a number or a list of `days` values (increment t);
+    decay_days: None (constant in time) or tau (day); trigger: none | tresca (difference) |
+    permeation_velocity."""
     Jp, Jc = np.ones(n), np.ones(n)
     out = []
     for day in range(days + 1):
@@ -118,7 +127,10 @@ def schedule_loop_1d(mat: Material1D, *, n: int, days: int, dt: float, v_um_per_
         out.append(Day1D(day, v * 1e3, h, res["dp"], res["supply_stress"], np.asarray(res["tresca"]),
                          stim, np.asarray(res["lam"]), np.asarray(res["z"]), np.asarray(res["p"]),
                          Jp.copy(), Jc.copy()))
-        (sp, sc), (up, uc) = rates["stimulated"], rates["unstimulated"]
+        if day == days:
+            break
+        f = 1.0 if decay_days is None else np.exp(-day * dt / decay_days)
+        (sp, sc), (up, uc) = ([_rate(c, day) * f for c in rates[k]] for k in ("stimulated", "unstimulated"))
         Jp = Jp * np.where(stim, 1 + sp / 100 * dt, 1 + up / 100 * dt)
         Jc = Jc * np.where(stim, 1 + sc / 100 * dt, 1 + uc / 100 * dt)
     return out
