@@ -6,6 +6,7 @@
 #   cgfem plan configs/plan_shear_durations.yaml --workers 2
 name: plan_shear_durations
 description: shear trigger, 30 disks over harvest days 0-16, 4 day-0 controls, D-optimal for the four rates
+  and the time constant of their decay
 base: paper_shear.yaml
 
 set:
@@ -13,13 +14,21 @@ set:
   # the confined growth protocol and the slice composition (README, "Two discretisations")
   mesh.kind: axisymmetric
   protocol.growth.days: 16     # the paper's 12 days extended to the longest candidate duration
+  # Rates that fall as the culture goes on (the Discussion's suggestion): increment t uses
+  # c exp(-t / tau). The prior tau = 20 days (the rates fall to 1/e in 20 days, to 55 % by day 12)
+  # is an ASSUMPTION: the paper gives no value. The design is locally optimal at this tau (and at
+  # the Table 1 rates); rerun with other plausible values (e.g. 10 or 40 days) to see how robust it is.
+  protocol.growth.rate_law: time_decay
+  protocol.growth.decay_days: 20
 
-# The Table 1 growth functions (%/day of current mass), each estimated from the experiment.
+# The Table 1 growth functions (%/day of current mass at the start of the culture) and the time
+# constant of their decay (days), each estimated from the experiment.
 estimate:
   - protocol.growth.rates_percent_per_day.unstimulated.pg
   - protocol.growth.rates_percent_per_day.unstimulated.col
   - protocol.growth.rates_percent_per_day.stimulated.pg
   - protocol.growth.rates_percent_per_day.stimulated.col
+  - protocol.growth.decay_days
 
 candidate_days: [0, 2, 4, 6, 8, 10, 12, 14, 16]   # harvest days to choose from; growth runs to day 16
 specimens: 30                                     # disks in the whole experiment

@@ -404,7 +404,8 @@ def test_schema_walk_sections_fields_and_leaf_keys():
     ("material.col.remodeling_percent_per_day", "float", (0.0, 100.0, False, True)),
     ("material.col.phi12_deg", "float", (0.0, 90.0, False, False)),
     ("protocol.growth.trigger.threshold_MPa", "float", (0.0, float("inf"), False, False)),   # Annotated | None
-    ("protocol.growth.rates_percent_per_day.stimulated.pg", "float", (-100.0, float("inf"), True, False)),
+    ("protocol.growth.rates_percent_per_day.stimulated.pg", "per_day", (-100.0, float("inf"), True, False)),
+    ("protocol.growth.decay_days", "float", (0.0, float("inf"), True, False)),
     ("protocol.permeation.velocity_um_per_s", "per_day", (0.0, float("inf"), False, False)),
     ("protocol.precompression.height_mm", "per_day", (0.0, float("inf"), True, False)),
     ("postgrowth.cc_strains", "list", (0.0, 0.8, True, True)),                               # each item

@@ -167,6 +167,68 @@ def test_permeation_jacobians_equal_the_closed_form(tiny_run):
     assert steps[S_PG]["formula"] == "central" and steps[S_PG]["h"] == pytest.approx(1e-3 * rates.pg)
 
 
+TAU = "protocol.growth.decay_days"
+TINY_DECAY = {**TINY, "name": "tiny_decay_plan",
+              "set": {**TINY["set"], "protocol.growth.rate_law": "time_decay", TAU: 5.0},
+              "estimate": [S_PG, S_COL, TAU]}
+
+
+@pytest.fixture(scope="module")
+def decay_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("plan_decay")
+    path = tmp / "decay.yaml"
+    path.write_text(yaml.safe_dump(TINY_DECAY, sort_keys=False))
+    out = tmp / "out"
+    res = CliRunner().invoke(cli, ["plan", str(path), "--out", str(out), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    return {"doc": json.loads((out / "plan.json").read_text()), "plan": load_plan(path)}
+
+
+def test_time_decay_jacobians_equal_the_closed_form(decay_run):
+    """`rate_law: time_decay`, tau = 5 days, permeation trigger: m_d = m_0 prod_{t<d} (1 + c f_t / 100),
+    f_t = exp(-t / tau), so d m_d / d c = m_d sum_{t<d} (f_t / 100) / (1 + c f_t / 100) and
+    d m_d / d tau = m_d sum_{t<d} (c f_t t / (100 tau^2)) / (1 + c f_t / 100); the plan's central
+    differences (h = 1e-3 c and 1e-3 tau) equal both to 1e-4 relative (day 1: no tau dependence, as
+    increment 0 uses the table rate exactly)."""
+    doc, plan = decay_run["doc"], decay_run["plan"]
+    values, J = _jac(doc)
+    days = np.array(doc["candidate_days"])
+    labels = [(m["measure"], m["slice"]) for m in doc["measures"]]
+    cfg = plan.cfg
+    g = cfg.protocol.growth
+    assert (g.rate_law, g.decay_days, g.increment, g.dt_days) == ("time_decay", 5.0, "taylor", 1.0)
+    assert np.all(values[:, labels.index(("stimulated_fraction", ""))] == 1.0)
+    keys, tau = doc["keys"], g.decay_days
+    rates = g.rates_percent_per_day.stimulated
+    for j, (measure, sl) in enumerate(labels):
+        if measure not in MASSES:
+            continue
+        c, key = (rates.pg, S_PG) if measure.startswith("gag") else (rates.col, S_COL)
+        other = S_COL if key == S_PG else S_PG
+        m0 = values[0, j]
+        for k, d in enumerate(days):
+            t = np.arange(d)
+            f = np.exp(-t / tau)
+            md = m0 * np.prod(1 + c * f / 100)
+            assert values[k, j] == pytest.approx(md, rel=1e-9), (measure, sl, d)
+            dc = md * np.sum((f / 100) / (1 + c * f / 100))
+            dtau = md * np.sum((c * f * t / (100 * tau ** 2)) / (1 + c * f / 100))
+            got_c, got_tau = J[k, j, keys.index(key)], J[k, j, keys.index(TAU)]
+            if d == 0:
+                assert got_c == 0.0 and got_tau == 0.0
+                continue
+            assert got_c == pytest.approx(dc, rel=1e-4), (measure, sl, d)
+            if d == 1:
+                assert abs(got_tau) <= 1e-9 * abs(dc) * c / tau, (measure, sl, got_tau)
+            else:
+                assert got_tau == pytest.approx(dtau, rel=1e-4), (measure, sl, d, got_tau, dtau)
+            assert abs(J[k, j, keys.index(other)]) <= 1e-12 * m0
+    steps = {s["key"]: s for s in doc["differences"]["steps"]}
+    assert steps[TAU]["formula"] == "central" and steps[TAU]["h"] == pytest.approx(1e-3 * tau)
+    # with four harvest days both rates and tau are identifiable
+    assert doc["identifiability"]["not_identifiable"] == [] and doc["identifiability"]["rank"] == 3
+
+
 def test_unidentifiable_keys_are_named_and_get_no_standard_error(tiny_run):
     doc, table = tiny_run["doc"], tiny_run["csv"]
     ident = doc["identifiability"]
@@ -403,7 +465,8 @@ def test_shipped_example_validates():
     p = load_plan(CONFIGS / "plan_shear_durations.yaml")
     assert p.spec.name == "plan_shear_durations" and p.criterion == "D" and p.specimens == 30
     assert p.days == list(range(0, 17, 2)) and p.fixed[0] == 4 and sum(p.fixed.values()) == 4
-    assert p.keys == [U_PG, U_COL, S_PG, S_COL]
+    assert p.keys == [U_PG, U_COL, S_PG, S_COL, "protocol.growth.decay_days"]
+    assert p.cfg.protocol.growth.rate_law == "time_decay" and p.cfg.protocol.growth.decay_days == 20.0
     assert p.cfg.mesh.kind == "axisymmetric" and p.cfg.protocol.growth.trigger.kind == "tresca"
     assert p.cfg.protocol.growth.days == 16 and p.cfg.postgrowth.days == tuple(range(0, 17, 2))
     got = {(m.measure, m.slice) for m in p.measures}
@@ -412,11 +475,14 @@ def test_shipped_example_validates():
 
 def test_growth_runs_to_the_last_candidate_day_and_per_day_lists_are_cut():
     data = {**TINY, "set": {**TINY["set"], "protocol.growth.days": 5,
-                            "protocol.permeation.velocity_um_per_s": [0.5, 0.4, 0.5, 0.4, 0.5, 0.3]},
-            "candidate_days": [0, 2]}
+                            "protocol.permeation.velocity_um_per_s": [0.5, 0.4, 0.5, 0.4, 0.5, 0.3],
+                            f"{RATES}.unstimulated.col": [0.4, 0.5, 0.6, 0.7, 0.8]},
+            "candidate_days": [0, 2], "estimate": [S_PG, S_COL]}
     p = load_plan_dict(data)
     assert p.cfg.protocol.growth.days == 2 and p.cfg.postgrowth.days == (0, 2)
     assert p.cfg.protocol.permeation.velocity_um_per_s == (0.5, 0.4, 0.5)
+    # per-increment rates (days values) are cut to the new number of increments
+    assert p.cfg.protocol.growth.rates_percent_per_day.unstimulated.col == (0.4, 0.5)
     assert p.cfg.solver.threads == 1 and not p.cfg.output.vtu and not p.cfg.output.figures
 
 
@@ -446,6 +512,11 @@ BAD = [
     (dict(estimate=["material.pg"]), "estimate[0]: expected a numeric (float) config key, got a section"),
     (dict(estimate=[S_PG, S_PG]), "estimate[1]: expected each key once"),
     (dict(estimate=["protocol.growth.trigger.threshold_MPa"]), "estimate[0]: expected a key with a value in the config"),
+    (dict(estimate=["protocol.growth.decay_days"]), "estimate[0]: expected a key with a value in the config, got null"),
+    (dict(set={**TINY["set"], f"{RATES}.stimulated.pg": [4.0, 4.5, 5.0]}, estimate=[S_PG]),
+     "estimate[0]: expected a key with one number in the config, got a list of 3 per-day values"),
+    (dict(set={**TINY["set"], "protocol.growth.rate_law": "time_decay"}),
+     "protocol.growth.decay_days: expected a number > 0 (the time constant, day) with rate_law = time_decay"),
     (dict(candidate_days=[0, 5]), "candidate_days: expected days in 0..protocol.growth.days = 3 (after set), got 5"),
     (dict(candidate_days=[0, 2, 2]), "candidate_days: expected distinct days"),
     (dict(candidate_days=[2, 0]), "candidate_days: expected days in increasing order"),

@@ -138,6 +138,18 @@ class PerDay:
         check = _per_day if self.per == "day" else _per_increment
         return core_schema.no_info_before_validator_function(check(self.bound, self.limit), handler(source))
 
+    def __get_pydantic_json_schema__(self, schema: Any, handler: Any) -> dict:
+        """The JSON schema of the number and of each list entry carries the bound."""
+        js = handler(schema)
+        bound = {"minimum" if self.bound == ">=" else "exclusiveMinimum": self.limit}
+        for alt in js.get("anyOf", []):
+            if alt.get("type") == "number":
+                alt.update(bound)
+            elif alt.get("type") == "array" and isinstance(alt.get("items"), dict):
+                alt["items"].update(bound)
+                alt["minItems"] = 1
+        return js
+
 
 # --------------------------------------------------------------------------- specimen, mesh
 TABLE2 = {  # true density rho^alphaT (mg/mm^3) and day-0 volume fraction phi^alpha, Table 2

@@ -16,7 +16,7 @@ from typing import Any, Literal
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
-from cgfem.config.schema import Config
+from cgfem.config.schema import Config, PerDay
 
 __all__ = ["schema_rows", "schema_table"]
 
@@ -33,6 +33,7 @@ ALLOWED_NOTES = {
     "postgrowth.days": "each in 0..protocol.growth.days, distinct",
     "postgrowth.cc_strains": "strictly increasing",
     "protocol.precompression.height_mm": "<= specimen.height_mm",
+    "protocol.growth.decay_days": "required with and only with rate_law time_decay",
     "solver.stepping.min_fraction": "<= initial_fraction",
 }
 
@@ -113,7 +114,14 @@ def schema_rows(model: type[BaseModel] = Config, prefix: str = "", default_obj: 
             sub_default = default if isinstance(default, BaseModel) else None
             rows += schema_rows(annotation, key + ".", sub_default)
             continue
-        type_text, item_bounds = _type_and_item_bounds(annotation)
+        per_day = next((m for m in field.metadata if isinstance(m, PerDay)), None)
+        if per_day is not None:       # a number, or a list of numbers per day (0..N) or per increment
+            type_text = "float or list[float]"
+            n = "protocol.growth.days + 1 values (days 0..N)" if per_day.per == "day" else \
+                "protocol.growth.days values (one per increment)"
+            item_bounds = [f"{per_day.bound} {_fmt(per_day.limit)} (each)", f"or a list of {n}"]
+        else:
+            type_text, item_bounds = _type_and_item_bounds(annotation)
         allowed = list(dict.fromkeys(_bounds(field.metadata) + item_bounds))
         if key in ALLOWED_NOTES:
             allowed.append(ALLOWED_NOTES[key])
