@@ -119,14 +119,14 @@ def validate(config, overrides, where):
 
 def _rate_lines(cfg) -> list[str]:
     """The growth rates each increment uses (per-increment lists, time law), when they change in time."""
-    from cgfem.growth.params import growth_params_from_config
-
     g = cfg.protocol.growth
     r = g.rates_percent_per_day
     lists = any(isinstance(getattr(getattr(r, s), c), tuple) for s in ("unstimulated", "stimulated")
                 for c in ("pg", "col"))
     if not (lists or g.rate_law == "time_decay") or g.days == 0:
         return []
+    from cgfem.growth.params import growth_params_from_config
+
     table = growth_params_from_config(cfg).rate_array(g.days)
     law = f" x exp(-t dt / {g.decay_days:g} day)" if g.rate_law == "time_decay" else ""
     out = [f"growth rates of increment t (day t -> t + 1), %/day{law}: unstimulated PG, COL; stimulated PG, COL"]

@@ -198,7 +198,7 @@ BAD = [
     ([f"{RATES}.stimulated.pg=[4, 4, 4, -150]"], f"{RATES}.stimulated.pg[3]: expected a number > -100, got -150"),
     ([f"{RATES}.stimulated.col=[0.5, x, 0.5, 0.5]"], f"{RATES}.stimulated.col[1]: expected a number > -100, "
      "got 'x'"),
-    ([f"{RATES}.unstimulated.pg=[2, 2, .inf, 2]"], f"{RATES}.unstimulated.pg[2]: expected a number > -100, got inf"),
+    ([f"{RATES}.unstimulated.pg=[2, 2, .inf, 2]"], f"{RATES}.unstimulated.pg[2]: expected a finite number > -100, got inf"),
     ([f"{RATES}.unstimulated.col=[]"], f"{RATES}.unstimulated.col: expected a number > -100 or a list of "
      "protocol.growth.days such numbers (one per growth increment), got an empty list"),
     ([f"{RATES}.unstimulated.col=-100"], f"{RATES}.unstimulated.col: expected a number > -100 or a list"),

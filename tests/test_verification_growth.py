@@ -163,8 +163,9 @@ def growth_loop_1d(cfg, scheme: str) -> list[Day1D]:
 
 # ============================================================================== FE helpers
 def read_table(path: Path) -> list[dict]:
+    """Rows as floats; empty fields (the growth-rate columns of the last day) are left out."""
     with open(path, newline="") as f:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        return [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
 
 
 @dataclass

@@ -92,8 +92,14 @@ def _per_increment(bound: str, limit: float):
     import math
 
     cmp = (lambda v: v >= limit) if bound == ">=" else (lambda v: v > limit)
-    ok = lambda v: math.isfinite(v) and cmp(v)          # noqa: E731  (finite numbers only)
-    number = f"a number {bound} {_fmt(limit)}"
+
+    def number(v: Any = 0.0) -> str:
+        finite = isinstance(v, bool) or not isinstance(v, (int, float)) or math.isfinite(v)
+        return f"a {'' if finite else 'finite '}number {bound} {_fmt(limit)}"
+
+    def bad(v: Any) -> bool:
+        return (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                or not cmp(v))
 
     def show(v: Any) -> str:
         return _fmt(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
@@ -103,14 +109,15 @@ def _per_increment(bound: str, limit: float):
             if not value:
                 raise PydanticCustomError("cgfem", "expected {what} or a list of protocol.growth.days such "
                                           "numbers (one per growth increment), got an empty list",
-                                          {"what": number})
+                                          {"what": number()})
             for t, v in enumerate(value):
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v) or v != v:
-                    _raise_problems([(f"[{t}]", f"expected {number}, got {show(v)}")])
+                if bad(v):
+                    _raise_problems([(f"[{t}]", f"expected {number(v)}, got {show(v)}")])
             return tuple(float(v) for v in value)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not ok(value) or value != value:
+        if bad(value):
             raise PydanticCustomError("cgfem", "expected {what} or a list of protocol.growth.days such numbers "
-                                      "(one per growth increment), got {got}", {"what": number, "got": show(value)})
+                                      "(one per growth increment), got {got}",
+                                      {"what": number(value), "got": show(value)})
         return value
 
     return check
