@@ -219,7 +219,13 @@ def plot_plan(path: Path, res) -> Path:
     ax.set_ylabel("predicted relative standard error SE / |value| (%)")
     ax.set_title(f"SE per design ({plan.specimens} disks, criterion {plan.spec.criterion})", fontsize=10)
     ax.grid(alpha=0.3, axis="y", which="both")
-    ax.legend(fontsize=8)
+    # one patch per design (a design without a finite SE draws no bar, so its bars cannot label it)
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color=f"C{j}", label=name) for j, name in enumerate(names)], fontsize=8,
+              title="∞: the design cannot estimate the key" if any(np.isinf(res.designs[n].se).any()
+                                                                  for n in names) else None,
+              title_fontsize=7)
     opt = res.designs["optimal"]
     days = np.array(plan.days)
     step = np.min(np.diff(days)) if days.size > 1 else 1
