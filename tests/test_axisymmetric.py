@@ -252,9 +252,9 @@ def test_axi_run_writes_meridian_vtu_and_resumes_identically(tmp_path):
     run_experiment(cfg, part, resume=True, quiet=True)
     again = {n: read_csv_rows(part / "tables" / f"{n}.csv") for n in ("daily", "slices")}
     for n in ("daily", "slices"):
-        for ra, rb in zip(full[n], again[n]):
-            assert {k: v for k, v in ra.items() if k not in SKIP} == \
-                   {k: v for k, v in rb.items() if k not in SKIP}
+        for ra, rb in zip(full[n], again[n]):     # repr: the last day's empty rate fields are NaN == NaN
+            assert {k: repr(v) for k, v in ra.items() if k not in SKIP} == \
+                   {k: repr(v) for k, v in rb.items() if k not in SKIP}
 
 
 @pytest.mark.parametrize("sets, key", [

@@ -328,6 +328,13 @@ def test_time_decay_with_a_huge_tau_equals_constant(tmp_path):
     ra, rb = a.tables["daily"][RATE_COLUMNS].to_numpy(), b.tables["daily"][RATE_COLUMNS].to_numpy()
     f = np.exp(-np.arange(days) / 1e12)
     np.testing.assert_allclose(rb[:days], ra[:days] * f[:, None], rtol=1e-15)
+    # study outcomes carry the rate columns of the days where an increment starts
+    from cgfem.study.outcomes import outcomes_from_tables
+
+    out = outcomes_from_tables(b.tables)
+    for col in RATE_COLUMNS:
+        assert [f"day{d}.daily.{col}" in out for d in range(days + 1)] == [True] * days + [False]
+    assert out[f"day{days - 1}.daily.rate_pg_stimulated_percent_per_day"] == rb[days - 1, 2]
     assert np.all(rb[days - 1] < ra[days - 1]) and np.allclose(rb[days - 1] / ra[days - 1], 1 - 3e-12, rtol=0,
                                                               atol=1e-15)
 
