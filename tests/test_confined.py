@@ -79,8 +79,12 @@ def worst_differences(a: dict, b: dict) -> dict:
                 continue
             if c in SKIP or len(x) == 0:
                 continue
-            d = np.abs(x[c].to_numpy(float) - y[c].to_numpy(float)).max()
-            d = max(d - ATOL.get(c, 0.0), 0.0) / max(np.abs(y[c].to_numpy(float)).max(), 1e-300)
+            u, w = x[c].to_numpy(float), y[c].to_numpy(float)
+            assert np.array_equal(np.isnan(u), np.isnan(w)), (name, c)
+            if np.isnan(w).all():
+                continue
+            d = np.nanmax(np.abs(u - w))
+            d = max(d - ATOL.get(c, 0.0), 0.0) / max(np.nanmax(np.abs(w)), 1e-300)
             worst = max(worst, (float(d), c))
         out[name] = worst
     return out

@@ -66,9 +66,43 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False, refine: bool =
     """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
     raises for a numerical or input problem: returns {status, reason, wall_s, mesh_n_thickness,
     outcomes} and writes case_dir/case.json ({status, reason, wall_s, mesh_n_thickness}).
-    `refine`: the study's refine_on_capacity (`cgfem.study.refine`)."""
-    t0 = time.perf_counter()
+    `refine`: the study's refine_on_capacity (`cgfem.study.refine`: a case rerun at a finer mesh
+    keeps that mesh's config in config.resolved.yaml and the digest of the submitted config in
+    case.json).
+
+    One attempt at a case at a time: an attempt holds the lock file ``.case_NNNN.lock`` beside the
+    folder while it runs. Dask cannot stop a running task, so after the study process is killed the
+    cases that were running on a cluster's workers go on; a `--resume` that submits such a case
+    again waits for that attempt and takes its result if it finished the same config."""
+    from cgfem.io.lock import wait_lock
+
     case_dir = Path(case_dir)
+    case_dir.parent.mkdir(parents=True, exist_ok=True)
+    with wait_lock(case_dir.parent / f".{case_dir.name}.lock"):
+        info = _finished(case_dir)
+        if info is not None and (_same_text(case_dir / "config.resolved.yaml", config_yaml)
+                                 or info.get("submitted_config_sha256") == _digest(config_yaml)):
+            from cgfem.study.outcomes import case_outcomes
+
+            return {**info, "outcomes": case_outcomes(case_dir)}
+        return _run_case(case_dir, config_yaml, keep, refine)
+
+
+def _digest(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _same_text(path: Path, text: str) -> bool:
+    try:
+        return path.read_text(encoding="utf-8") == text
+    except OSError:
+        return False
+
+
+def _run_case(case_dir: Path, config_yaml: str, keep: bool, refine: bool = False) -> dict:
+    t0 = time.perf_counter()
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
@@ -107,6 +141,8 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False, refine: bool =
 
     info = {"status": status, "reason": reason, "wall_s": round(time.perf_counter() - t0, 3),
             "mesh_n_thickness": n_thickness}
+    if not _same_text(case_dir / "config.resolved.yaml", config_yaml):
+        info["submitted_config_sha256"] = _digest(config_yaml)       # rerun at a finer mesh
     tmp = case_dir / (CASE_JSON + ".tmp")
     tmp.write_text(json.dumps(info), encoding="utf-8")
     tmp.replace(case_dir / CASE_JSON)
