@@ -54,6 +54,16 @@ class MeshLimitError(NumericalError):
         self.capacity_mesh, self.capacity_converged, self.target = (capacity_mesh,
                                                                      capacity_converged, target)
 
+    def __reduce__(self):                # pickled as it is (message and attributes)
+        return _restore, (type(self), self.args, dict(self.__dict__))
+
+
+def _restore(cls, args, state):
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
+
 
 class OutOfMemoryError(NumericalError):
     """The machine ran out of memory during a run (exit 3; finished days are kept)."""
