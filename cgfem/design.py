@@ -3,10 +3,13 @@
 * `min_precompression`: the smallest precompression (strain of the day-0 height) that keeps the
   supply face in compression (solid-matrix stress_zz < 0 at the platen) on every permeation day;
   the paper used 14 % from "preliminary FEA".
-* `max_velocity`: the largest permeation velocity with a steady state on every day.
+* `max_velocity`: the largest permeation velocity with a steady state on every day (with
+  `contact=True`: and the supply face in compression on every day).
 
 Each trial is a complete evaluation in memory (`cgfem.evaluate`: precompression, every growth
-day, no postgrowth); no trial writes a file. The trial table (`trials_table`, which `cgfem design`
+day, no postgrowth, `protocol.contact_check` off so that every day runs and the trial is judged
+on its whole daily table); no trial writes a file. `cgfem.design_coverage` runs these searches
+for every disk of a study (`cgfem design ... STUDY.yaml --coverage C`). The trial table (`trials_table`, which `cgfem design`
 writes as design_<search>.csv beside config.resolved.yaml) holds each trial's value, verdict,
 days completed, largest supply stress and pressure drop, reason and wall time.
 """
@@ -36,6 +39,7 @@ def _trial_config(cfg, updates: dict):
 
     d = cfg.model_dump()
     d["postgrowth"]["days"] = []
+    d["protocol"]["contact_check"] = False     # every day runs: the search judges contact itself
     d["output"]["vtu"] = False
     d["output"]["figures"] = False
     for dotted, value in updates.items():
@@ -113,7 +117,12 @@ def _steady_every_day(ran, daily, cfg):
     return False, f"no steady state on day {len(daily)}"
 
 
-def min_precompression(cfg, out_dir: Path, strain_hi: float = 0.3, tol: float = 0.0025,
+def _steady_and_contact(ran, daily, cfg):
+    ok, why = _steady_every_day(ran, daily, cfg)
+    return _supply_in_compression(ran, daily, cfg) if ok else (ok, why)
+
+
+def min_precompression(cfg, out_dir: Path | None, strain_hi: float = 0.3, tol: float = 0.0025,
                        report=None) -> tuple[float | None, list[Trial]]:
     """Smallest precompression strain (fraction of specimen.height_mm) with contact on every day."""
     H0 = cfg.specimen.height_mm
@@ -128,11 +137,14 @@ def min_precompression(cfg, out_dir: Path, strain_hi: float = 0.3, tol: float = 
     return (min(feas) if feas else None), trials
 
 
-def max_velocity(cfg, out_dir: Path, v_hi_um_per_s: float = 2.0, tol: float = 0.005,
-                 report=None) -> tuple[float | None, list[Trial]]:
-    """Largest permeation velocity (um/s) with a steady state on every growth day."""
+def max_velocity(cfg, out_dir: Path | None, v_hi_um_per_s: float = 2.0, tol: float = 0.005,
+                 report=None, contact: bool = False) -> tuple[float | None, list[Trial]]:
+    """Largest permeation velocity (um/s) with a steady state on every growth day (`contact`: and
+    the supply face in compression on every day: a larger flux pulls the supply side of the disk
+    off the platen)."""
     trials = bisect(cfg, out_dir, "protocol.permeation.velocity_um_per_s", 0.0, v_hi_um_per_s,
-                    tol, _steady_every_day, lambda v: v, report=report)
+                    tol, _steady_and_contact if contact else _steady_every_day, lambda v: v,
+                    report=report)
     feas = [t.value for t in trials if t.feasible]
     return (max(feas) if feas else None), trials
 

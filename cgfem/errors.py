@@ -1,4 +1,5 @@
-"""Typed errors; the CLI maps them to one-line messages and exit codes (2 bad input, 3 numerical)."""
+"""Typed errors; the CLI maps them to one-line messages and exit codes (2 bad input, 3 numerical,
+4 contact lost: a protocol verdict)."""
 
 
 class CgfemError(Exception):
@@ -49,3 +50,17 @@ class OutOfMemoryError(NumericalError):
         detail = str(exc).strip() or "an allocation failed"
         return cls(f"out of memory: {detail} (a coarser mesh or mesh.kind: axisymmetric needs less)",
                    day=day)
+
+
+class ContactLostError(NumericalError):
+    """The protocol verdict `contact_lost` (exit 4): on permeation day `day` the solid stress_zz at
+    the supply platen is tensile (`stress_MPa` > 0), so the disk would lift off the platen and the
+    bonded model no longer holds. Not a solver failure: that day's rows are recorded and the
+    finished days are valid; the run stops after them."""
+
+    exit_code = 4
+    label = "stopped"          # the CLI prints "stopped: ..." rather than "error: ..."
+
+    def __init__(self, reason, day=None, step=None, stress_MPa: float = float("nan")):
+        super().__init__(reason, day=day, step=step)
+        self.stress_MPa = stress_MPa

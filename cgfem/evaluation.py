@@ -3,8 +3,9 @@
 (`cgfem.evaluate` is `cgfem.evaluation.evaluate`, imported on first use.)
 
     r = cgfem.evaluate(cfg)
-    r.status      # "done" | "no_steady_state" | "failed": the words of study.csv's status column
+    r.status      # "done" | "no_steady_state" | "contact_lost" | "failed": study.csv's status words
     r.reason      # "" when done, else the one-line reason study.csv gives
+    r.contact_lost_day  # the day whose supply-platen stress turned tensile (None unless contact_lost)
     r.tables      # {"daily", "profiles", "cc", "slices", "release"}: pandas DataFrames
     r.info        # what run.json holds: status, days_completed, wall split, Newton and step stats
     r.wall_s
@@ -14,9 +15,10 @@ It runs what `cgfem run` runs (precompression, the growth days, the postgrowth e
 `cgfem.protocol.runner.run_protocol`, without the run folder. Every table has the columns of its CSV
 file in the same order and the rows the file would hold, at full precision (the CSV files keep 10
 significant digits); a table without rows (e.g. no postgrowth days) is empty with those columns. A
-numerical failure (no steady state, no convergence, out of memory) does not escape: it becomes
-`status`/`reason`, and the tables hold the days that finished, as the run folder of a failed run
-does. Bad input (`InputError`, `ConfigError`) and programming errors are raised.
+numerical failure (no steady state, no convergence, out of memory) or the contact verdict (the
+supply-platen solid stress tensile on a day, `protocol.contact_check`) does not escape: it becomes
+`status`/`reason`, and the tables hold the days that finished (for contact_lost, up to and including
+the day contact was lost), as the run folder of a stopped run does. Bad input (`InputError`, `ConfigError`) and programming errors are raised.
 
 `table_value` / `table_values` / `table_series` read single values out of `r.tables` by
 (table, day, measure, slice), the way measured data name them.
@@ -30,11 +32,11 @@ from pathlib import Path
 
 from cgfem.errors import InputError, NumericalError
 
-__all__ = ["STATUSES", "TABLES", "Evaluation", "evaluate", "evaluate_run_folder", "table_series",
-           "table_value", "table_values", "verdict"]
+__all__ = ["STATUSES", "TABLES", "Evaluation", "evaluate", "evaluate_run_folder", "short_reason",
+           "table_series", "table_value", "table_values", "verdict"]
 
 TABLES = ("daily", "profiles", "cc", "slices", "release")
-STATUSES = ("done", "no_steady_state", "failed")
+STATUSES = ("done", "no_steady_state", "contact_lost", "failed")
 
 
 @dataclass
@@ -45,6 +47,11 @@ class Evaluation:
     info: dict = field(default_factory=dict)
     wall_s: float = 0.0
     error: Exception | None = None  # the NumericalError behind a status other than done
+
+    @property
+    def contact_lost_day(self) -> int | None:
+        """The permeation day on which the supply-platen stress turned tensile (status contact_lost)."""
+        return contact_lost_day(self.error)
 
     @property
     def days_completed(self) -> list[int]:
@@ -72,10 +79,56 @@ class Evaluation:
 
 
 def verdict(exc: BaseException) -> tuple[str, str]:
-    """(status, reason) of a run stopped by `exc`: `no_steady_state` when the reason says so,
-    `failed` otherwise; the reason is the error's text on one line."""
+    """(status, reason) of a run stopped by `exc`: `contact_lost` for the contact verdict
+    (`cgfem.errors.ContactLostError`), `no_steady_state` when the reason says so, `failed`
+    otherwise; the reason is the error's text on one line."""
+    from cgfem.errors import ContactLostError
+
     reason = " ".join(str(exc).split())
+    if isinstance(exc, ContactLostError):
+        return "contact_lost", reason
     return ("no_steady_state" if "no steady state" in reason else "failed"), reason
+
+
+def contact_lost_day(exc: BaseException | None) -> int | None:
+    """The day of a contact verdict (None for any other outcome)."""
+    from cgfem.errors import ContactLostError
+
+    return int(exc.day) if isinstance(exc, ContactLostError) and exc.day is not None else None
+
+
+def short_reason(reason: str, limit: int = 160) -> str:
+    """A complete short form of a one-line reason, for progress lines: its leading labels (`day
+    <d>: `, `permeation: `, ...: a clause of at most three words before ': '), then the first
+    clause of the message up to the next ':' or ';', with parenthesised asides left out. E.g.
+    "day 0: permeation: no steady state exists at 0.5 um/s", "day 4: contact lost: the solid
+    stress at the supply platen is +0.0031 MPa". Longer than `limit` characters: cut at the
+    last whole word before it, marked with "...". """
+    text = " ".join(str(reason).split())
+    depth, kept = 0, []
+    for ch in text:                                  # leave out (...) asides, nested ones too
+        if ch == "(":
+            depth += 1
+        elif ch == ")" and depth:
+            depth -= 1
+        elif depth == 0:
+            kept.append(ch)
+    text = " ".join("".join(kept).split()).replace(" :", ":").replace(" ;", ";").replace(" ,", ",")
+    labels = []
+    while True:
+        head, sep, rest = text.partition(": ")
+        if not sep or len(head.split()) > 3 or not rest:
+            break
+        if not labels or labels[-1] != head:         # "release: release ..." -> one label
+            labels.append(head)
+        text = rest
+    clause = text
+    for stop in (":", ";"):
+        clause = clause.split(stop, 1)[0]
+    out = ": ".join(labels + [clause.strip()]) if clause.strip() else ": ".join(labels)
+    if len(out) > limit:
+        out = out[:limit].rsplit(" ", 1)[0] + " ..."
+    return out
 
 
 def evaluate(cfg, postgrowth: bool = True, quiet: bool = True) -> Evaluation:

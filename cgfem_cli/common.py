@@ -28,10 +28,11 @@ def print_version(ctx: click.Context, _param, value: bool) -> None:
 
 
 def handle_errors(func):
-    """Map CgfemError to 'error: ...' lines + its exit code, KeyboardInterrupt to 130.
+    """Map CgfemError to 'error: ...' lines + its exit code ('stopped: ...' for the contact verdict,
+    exit 4), KeyboardInterrupt to 130.
 
     The command gets a ``where`` dict and puts ``where["run_dir"]`` there once its folder holds
-    results, so that exit 3 and 130 can say where the finished days are.
+    results, so that exit 3, 4 and 130 can say where the finished days are.
     """
 
     @functools.wraps(func)
@@ -45,9 +46,9 @@ def handle_errors(func):
             fail(exc.messages, exc.exit_code)
         except CgfemError as exc:
             lines = str(exc).splitlines() or [type(exc).__name__]
-            if exc.exit_code == 3 and "run_dir" in where:
+            if exc.exit_code in (3, 4) and "run_dir" in where:
                 lines[-1] += f" (finished results are kept in {where['run_dir']})"
-            fail(lines, exc.exit_code)
+            fail(lines, exc.exit_code, getattr(exc, "label", "error"))
         except KeyboardInterrupt:
             kept = f"; finished days are kept in {where['run_dir']}" if "run_dir" in where else ""
             fail([f"interrupted{kept}"], 130)
@@ -62,9 +63,11 @@ def handle_errors(func):
     return wrapper
 
 
-def fail(lines: list[str], code: int) -> None:
+def fail(lines: list[str], code: int, label: str = "error") -> None:
+    """Print `lines` as '<label>: ...' on stderr and exit with `code` (label "stopped" for the
+    contact verdict, exit 4: not an error of the program or the input)."""
     for line in lines:
-        click.echo(f"error: {printable(line)}", err=True)
+        click.echo(f"{label}: {printable(line)}", err=True)
     sys.exit(code)
 
 

@@ -3,7 +3,8 @@ commands plot, study, power and fit are defined in their own modules and registe
 
 Thin and lazy: commands import cgfem's numerical modules only when they run, so ``--help`` and
 ``validate`` compile nothing. cgfem's own errors become ``error: ...`` lines on stderr with their
-exit code (2 bad input, 3 numerical failure); Ctrl-C exits 130; other exceptions keep their traceback.
+exit code (2 bad input, 3 numerical failure or no steady state, 4 contact lost: ``stopped: ...``);
+Ctrl-C exits 130; other exceptions keep their traceback.
 """
 
 from __future__ import annotations
@@ -41,6 +42,15 @@ def run(config, out, overrides, overwrite, resume, quiet, where):
 
     Precompression, the growth days (permeation steady state, trigger, growth), then the postgrowth
     tests on postgrowth.days. Results go to --out or results/<name>/.
+
+    \b
+    Exit codes:
+      0    done
+      2    bad input (config, arguments, files); nothing written
+      3    numerical failure or no steady state; the finished days are kept
+      4    contact lost (protocol.contact_check): on some day the supply-platen solid stress is
+           tensile; that day's rows and the days before are kept, then the run stops
+      130  interrupted (Ctrl-C); the finished days are kept
     """
     from cgfem.config import load_config
     from cgfem.io.rundir import check_resume, check_run_flags, prepare_run_dir, write_resolved_config
@@ -169,7 +179,15 @@ def design() -> None:
     """Experimental-design searches by bisection over full protocol runs."""
 
 
-def _design_search(kind, config, out, overrides, tol, upper, where, fast=False):
+def _design_search(kind, config, out, overrides, tol, upper, where, fast=False, coverage=None,
+                   workers=None, scheduler=None, samples=None):
+    from cgfem_cli.design_cmd import design_coverage, is_study_file, check_single_disk_flags
+
+    if is_study_file(config):
+        design_coverage(kind, config, out, overrides, tol, upper, where, fast, coverage, workers, scheduler,
+                        samples)
+        return
+    check_single_disk_flags(config, coverage, workers, scheduler, samples)
     from cgfem.config import load_config
     from cgfem.io.rundir import prepare_run_dir, write_resolved_config
 
@@ -206,13 +224,17 @@ def _design_search(kind, config, out, overrides, tol, upper, where, fast=False):
 
 def _design_command(kind: str, doc: str, tol: float, tol_help: str, upper_option: str, upper: float,
                     upper_help: str):
-    """`cgfem design KIND CONFIG`: the bisection of :func:`_design_search` with its two numbers."""
-    def command(config, out, overrides, fast, tol, upper, where):
-        _design_search(kind, config, out, overrides, tol, upper, where, fast)
+    """`cgfem design KIND CONFIG`: the bisection of :func:`_design_search` with its two numbers
+    (and, for a study file, the coverage options of `cgfem_cli.design_cmd`)."""
+    from cgfem_cli.design_cmd import coverage_options
+
+    def command(config, out, overrides, fast, tol, upper, coverage, workers, scheduler, samples, where):
+        _design_search(kind, config, out, overrides, tol, upper, where, fast, coverage, workers, scheduler,
+                       samples)
 
     command.__name__ = kind.replace("-", "_")
     command.__doc__ = doc
-    decorators = [handle_errors,
+    decorators = [handle_errors, *coverage_options,
                   click.option(upper_option, "upper", type=float, default=upper, show_default=True,
                                help=upper_help),
                   click.option("--tol", type=float, default=tol, show_default=True, help=tol_help),
@@ -227,10 +249,19 @@ min_precompression = _design_command(
 
     Each trial runs CONFIG's whole growth protocol (no postgrowth) with
     protocol.precompression.height_mm = specimen.height_mm (1 - strain).
+
+    CONFIG may be a study file (it has vary/design) with --coverage C: the strain at which at
+    least the fraction C of the study's disks keeps contact every day (one search per disk,
+    design_cases.csv).
     """, 0.0025, "Bisection tolerance on the precompression strain (fraction).",
     "--max-strain", 0.3, "Upper end of the search (fraction of specimen.height_mm).")
 max_velocity = _design_command(
-    "max-velocity", """Largest permeation velocity with a steady state on every growth day.""",
+    "max-velocity", """Largest permeation velocity with a steady state on every growth day.
+
+    CONFIG may be a study file (it has vary/design) with --coverage C: the velocity at which at
+    least the fraction C of the study's disks has a steady state and keeps contact every day
+    (one search per disk, design_cases.csv).
+    """,
     0.005, "Bisection tolerance on the velocity (um/s).",
     "--max-velocity", 2.0, "Upper end of the search (um/s).")
 

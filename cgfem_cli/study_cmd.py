@@ -35,8 +35,9 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
 
     Every case is evaluated in memory; OUT/cases/case_NNNN/ keeps its case.json (status, reason),
     config.resolved.yaml and tables/ (with --keep-cases: a full run folder as cgfem run writes it);
-    OUT/study.csv has one row per finished case: the varied values, status, reason and every outcome
-    (day<d>.daily.*, day<d>.slices.<S|M|D|total>.*, day<d>.release.*).
+    OUT/study.csv has one row per finished case: the varied values, status (done, no_steady_state,
+    contact_lost, failed), reason, contact_lost_day and every outcome (day<d>.daily.*,
+    day<d>.slices.<S|M|D|total>.*, day<d>.release.*).
     """
     from cgfem.errors import InputError
     from cgfem.study.spec import load_study
@@ -63,7 +64,8 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
                         log=lambda m: click.echo(m, err=True))
     except KeyboardInterrupt:
         fail([f"interrupted; finished cases are kept in {out_dir} (continue with --resume)"], 130)
-    click.echo(f"done: {res.done} done, {res.no_steady_state} no_steady_state, {res.failed} failed "
+    click.echo(f"done: {res.done} done, {res.no_steady_state} no_steady_state, {res.contact_lost} contact_lost, "
+               f"{res.failed} failed "
                f"({res.skipped} skipped) in {res.wall_s:.1f} s on {res.workers} workers; table "
                f"{out_dir / 'study.csv'}")
 
@@ -86,7 +88,9 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
 
     From the Monte Carlo spread of every outcome in STUDY_DIR/study.csv (and OTHER_DIR's, to compare
     two protocols): day d vs day 0, drain slice vs supply slice, study A vs B, for a two-sided
-    two-sample t-test (noncentral t). Writes power.csv, power_n_vs_day.png, power_n_vs_effect.png.
+    two-sample t-test (noncentral t), over the done cases only. Prints and writes to power.json the
+    number and fraction of each verdict (done, no_steady_state, contact_lost, failed) per study.
+    Writes power.csv, power.json, power_n_vs_day.png, power_n_vs_effect.png.
     """
     import yaml
 
@@ -101,6 +105,8 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
         user[key.strip()] = yaml.safe_load(raw)
     table, path, figs, opt = run_power(study_dir, other_dir, out, alpha, target, n_max, user,
                                        figures=not no_figures)
+    for v in table.attrs.get("verdicts", []):
+        click.echo(verdict_line(v))
     key = table[table["outcome"].isin(["slices.total.gag_per_wwi", "slices.total.col_per_wwi",
                                        "slices.total.H_A_30_MPa", "release.edge_lift_um",
                                        "slices.D.gag_per_wwi"])]
@@ -111,4 +117,15 @@ def power(study_dir, other_dir, alpha, target, n_max, meas, out, no_figures, whe
             n = "> n_max" if r["n_per_group"] is None or str(r["n_per_group"]) == "<NA>" else str(r["n_per_group"])
             click.echo(f"  {r['comparison']:16s} {r['outcome']:28s} day {int(r['day']):3d}: "
                        f"effect {r['effect_percent']:+7.2f} %  n = {n}")
-    click.echo(f"wrote {path}" + "".join(f", {p}" for p in figs))
+    click.echo(f"wrote {path}, {path.with_name('power.json')}" + "".join(f", {p}" for p in figs))
+
+
+def verdict_line(v: dict) -> str:
+    """'study A (DIR): N cases: n done (x %), ... ; power uses the n done' from `verdict_summary`."""
+    from cgfem.study.power_run import VERDICTS
+
+    words = list(VERDICTS) + [k[2:] for k in v if k.startswith("n_") and k != "n_cases_total"
+                              and k[2:] not in VERDICTS]
+    parts = ", ".join(f"{v[f'n_{w}']} {w} ({100 * v[f'fraction_{w}']:.1f} %)" for w in words)
+    return (f"study {v['study']} ({v['dir']}): {v['n_cases_total']} cases: {parts}; "
+            f"power uses the {v['n_done']} done")

@@ -154,8 +154,9 @@ def test_no_steady_state_on_day_0_is_a_status_with_the_runs_reason(tmp_path):
 
 def test_failure_on_day_1_keeps_day_0_as_the_run_folder_does(tmp_path):
     """0.125 precompression strain on this coarse disk carries 0.5 um/s on day 0 but not after a
-    day of growth: the tables hold day 0, as the failed run's folder does."""
-    cfg = small_config({"protocol": {"growth": {"days": 1},
+    day of growth: the tables hold day 0, as the failed run's folder does. (The supply platen
+    stress is tensile at this precompression: contact_check off keeps the bonded model.)"""
+    cfg = small_config({"protocol": {"growth": {"days": 1}, "contact_check": False,
                                      "precompression": {"height_mm": 0.29 * (1 - 0.125)}},
                         "postgrowth": {"days": [1]}, "output": {"vtu": False, "figures": False}},
                        n_thickness=3, n_radial=2)

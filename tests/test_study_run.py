@@ -50,8 +50,9 @@ def _table_from_folders(study, out: Path) -> str:
     for case in study.cases:
         info = json.loads((out / "cases" / case.name / "case.json").read_text())
         rows.append({"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-                     "wall_s": info["wall_s"], **case_outcomes(out / "cases" / case.name)})
-    fixed = ["case", *study.columns, "status", "reason", "wall_s"]
+                     "contact_lost_day": info.get("contact_lost_day"), "wall_s": info["wall_s"],
+                     **case_outcomes(out / "cases" / case.name)})
+    fixed = ["case", *study.columns, "status", "reason", "contact_lost_day", "wall_s"]
     outcome = order_outcome_columns([k for r in rows for k in r if split_outcome(k) and k not in fixed])
     buf = io.StringIO()
     pd.DataFrame(rows, columns=fixed + outcome).to_csv(buf, index=False, float_format="%.10g")

@@ -364,6 +364,10 @@ class Protocol(_Section):
     precompression: Precompression = Precompression()
     permeation: Permeation = Permeation()
     growth: Growth = Growth()
+    contact_check: bool = Field(
+        True, description="stop the run with status contact_lost after the first permeation day whose "
+        "solid stress_zz at the supply platen is tensile (> 0 MPa): the bonded-platen model holds a disk "
+        "that would lift off (docs/theory.md); false: keep the bonded model on every day")
 
 
 # --------------------------------------------------------------------------- postgrowth, output, solver

@@ -148,16 +148,18 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
         reached = cres.lam * velocity_mm_per_s * 1e3
         target = velocity_mm_per_s * 1e3
         diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s)
-        if diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.x_at_max is not None:
-            # one Newton solve at the target flux from the pressure-controlled state
-            direct = replace(step, stepping=None, start=None, reuse_across_steps=False)
-            xn, res = run_step(direct, diag.x_at_max)
-            if res.converged:
+        tried = ""
+        if diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.bracket is not None:
+            # a steady state exists: solve the target on the pressure-controlled branch
+            xn, branch = target_on_pressure_branch(sp, gs, velocity_mm_per_s, diag.bracket, step)
+            if xn is not None:
                 stats.converged = True
-                stats.newton_iterations = stats.newton_iterations + res.newton_iterations
-                stats.extra["via_pressure_control"] = True
+                stats.newton_iterations += branch["newton_iterations"]
+                stats.extra.update(via_pressure_control=True, velocity_fraction_reached=1.0,
+                                   **{k: v for k, v in branch.items() if k != "newton_iterations"})
                 stats.wall_s = time.perf_counter() - t0
                 return xn, stats
+            tried = "; " + branch["diagnosis"]
         if diag.max_flux_mm_per_s < velocity_mm_per_s:
             raise NumericalError(
                 f"no steady state exists at {target:.4g} um/s: the largest steady flux this "
@@ -168,7 +170,7 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
             f"the solver failed at {reached:.4g} um/s (target {target:.4g} um/s) although a steady "
             f"state exists (pressure-controlled continuation reaches "
             f"{diag.max_flux_mm_per_s * 1e3:.4g} um/s): "
-            + _explain(cres.failure, sp, "steady permeation"), step="permeation")
+            + _explain(cres.failure, sp, "steady permeation") + tried, step="permeation")
     return x, stats
 
 
@@ -181,12 +183,32 @@ class FluxCapacity:
     reason: str
     curve: list
     x_at_max: np.ndarray | None = None
+    #: when the target flux was reached: the two converged states of the curve around it,
+    #: ((P_lo, q_lo, x_lo), (P_hi, q_hi, x_hi)) with q_lo < target <= q_hi (MPa, mm/s)
+    bracket: tuple | None = None
 
 
 def inflow(sp, x, gs, dm) -> float:
     """Mean inflow per supply-face area (mm/s) of a pressure-controlled steady state."""
     ev = sp.assembler.assemble(x, dm, gs, steady=True, with_tangent=False)
     return -sp.model.fluid_flow(ev.R_full, "supply") / sp.model.face_area("supply")
+
+
+def pressure_step(sp, gs, v_scale_mm_per_s: float) -> Step:
+    """The pressure-controlled steady problem (constraint set `pressure_control`): the load
+    parameter is the prescribed supply pressure, MPa (drain p = 0); each increment starts from the
+    converged state with the supply pressure set to the new value."""
+    dm = sp.model.bc("pressure_control")
+    sup = sp.mesh.nodes("supply")
+
+    def start(xc, lo, hi, _history):
+        xt = xc.copy()
+        sp.model.set_pressure(xt, hi, sup)
+        return Start(xt)
+
+    return Step("pressure_control", dm, sp.model,
+                lambda P: (lambda y: sp.assembler.assemble(y, dm, gs, steady=True)),
+                sp.scales(v_scale_mm_per_s), sp.newton_opts, start=start)
 
 
 def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 0.05,
@@ -198,23 +220,14 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
     throttles the flow faster than the pressure drives it). Stops at the peak, at the target, or
     when the drain-side pores close.
     """
-    dm = sp.model.bc("pressure_control")
-    sup = sp.mesh.nodes("supply")
-
-    def start(xc, lo, hi, _history):
-        xt = xc.copy()
-        sp.model.set_pressure(xt, hi, sup)
-        return Start(xt)
-
-    # load parameter: the prescribed supply pressure, MPa (drain p = 0)
-    step = Step("pressure_control", dm, sp.model,
-                lambda P: (lambda y: sp.assembler.assemble(y, dm, gs, steady=True)),
-                sp.scales(v_target_mm_per_s), sp.newton_opts, start=start)
+    step = pressure_step(sp, gs, v_target_mm_per_s)
+    dm = step.dm
     x = x_drained.copy()
-    P, dP = 0.0, dp0_MPa
+    P, dP, q_x = 0.0, dp0_MPa, 0.0          # q_x: the inflow of the state x
     curve = [(0.0, 0.0)]
     best = (0.0, 0.0)
     x_best = x
+    bracket = None
     reason = "pressure limit reached"
     while P < dp_max_MPa:
         xn, res = solve_increment(step, x, P, P + dP)
@@ -225,22 +238,113 @@ def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 
                 break
             dP *= 0.5
             continue
+        below = (P, q_x, x)
         x, P = xn, P + dP
-        q = inflow(sp, x, gs, dm)
+        q = q_x = inflow(sp, x, gs, dm)
         curve.append((P, q))
         if q > best[0]:
             best, x_best = (q, P), x
         if q >= v_target_mm_per_s:
             reason = "target flux reached"
+            bracket = (below, (P, q, x))
             break
         if q < best[0]:
             if dP < 0.05 * dp0_MPa:
                 reason = "the flux decreases with pressure beyond this point"
                 break
-            x, P, dP = x_best, best[1], 0.25 * dP   # refine around the peak
+            x, P, dP, q_x = x_best, best[1], 0.25 * dP, best[0]   # refine around the peak
             continue
         dP *= 1.5
-    return FluxCapacity(best[0], best[1], reason, curve, x_best)
+    return FluxCapacity(best[0], best[1], reason, curve, x_best, bracket)
+
+
+#: the supply pressure of the target flux on the pressure-controlled branch is accepted when its
+#: inflow is within this fraction of the target (the flux-controlled Newton then starts within
+#: its tolerance on a laterally uniform specimen)
+BRANCH_FLUX_RTOL = 1e-9
+
+
+def target_on_pressure_branch(sp, gs, v_mm_per_s: float, bracket, flux_step: Step,
+                              max_evaluations: int = 40):
+    """The steady state at the target inflow `v_mm_per_s`, found on the pressure-controlled curve.
+
+    `bracket` ((P_lo, q_lo, x_lo), (P_hi, q_hi, x_hi)): two converged pressure-controlled states
+    with q_lo < v <= q_hi (`FluxCapacity.bracket`). The supply pressure P* whose inflow equals v is
+    the root of the 1D function P -> inflow(P) - v on [P_lo, P_hi] (Illinois regula falsi, each
+    evaluation a pressure-controlled Newton solve from the nearer bracketing state); from that
+    state the flux-controlled Newton of `flux_step` runs at v (on a laterally uniform specimen the
+    state already meets its tolerance). If it fails, a short flux continuation runs from the
+    bracketing state at q_lo to v. Returns (x, info) with info the Newton iterations, the supply
+    pressure and the number of pressure solves, or (None, info) with info["diagnosis"] naming
+    what was tried."""
+    pstep = pressure_step(sp, gs, v_mm_per_s)
+    dm = pstep.dm
+    (Pa, qa, xa), (Pb, qb, xb) = bracket
+    fa, fb = qa - v_mm_per_s, qb - v_mm_per_s
+    n_eval = n_it = 0
+    side = 0
+    x_root, P_root, f_root = (xb, Pb, fb) if abs(fb) <= abs(fa) else (xa, Pa, fa)
+    diagnosis = ""
+    while abs(f_root) > BRANCH_FLUX_RTOL * v_mm_per_s and n_eval < max_evaluations:
+        if not Pb - Pa > 1e-14 * Pb:
+            break
+        P = Pb - fb * (Pb - Pa) / (fb - fa)
+        P = min(max(P, Pa + 1e-3 * (Pb - Pa)), Pb - 1e-3 * (Pb - Pa))   # strictly inside
+        x0, P0 = (xa, Pa) if P - Pa <= Pb - P else (xb, Pb)
+        xn, res = solve_increment(pstep, x0, P0, P)
+        n_eval += 1
+        n_it += res.iterations
+        if not res.converged:
+            sub = replace(pstep, stepping=replace(sp.step_opts, initial_fraction=0.25,
+                                                  min_fraction=1e-3), lam0=P0, lam1=P)
+            xn, cres = run_step(sub, x0)
+            n_it += cres.newton_iterations
+            if not cres.converged:
+                diagnosis = (f"the pressure-controlled solve at {P:.6g} MPa between the bracketing "
+                             f"states failed ({_explain(cres.failure, sp, 'pressure control')})")
+                return None, dict(diagnosis=diagnosis, newton_iterations=n_it)
+        f = inflow(sp, xn, gs, dm) - v_mm_per_s
+        if abs(f) < abs(f_root):
+            x_root, P_root, f_root = xn, P, f
+        if f < 0:
+            Pa, fa, xa = P, f, xn
+            if side == -1:
+                fb *= 0.5                    # Illinois: the retained end's value halved
+            side = -1
+        else:
+            Pb, fb, xb = P, f, xn
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    info = dict(branch_supply_pressure_MPa=float(P_root), branch_pressure_solves=n_eval,
+                branch_flux_error_um_per_s=float(f_root) * 1e3)
+    # the flux-controlled Newton at the target from the pressure-branch state
+    direct = replace(flux_step, stepping=None, start=None, reuse_across_steps=False,
+                     opts=flux_step.exact_opts or flux_step.opts)
+    xn, res = run_step(direct, x_root)
+    n_it += res.newton_iterations
+    if res.converged:
+        return xn, dict(info, newton_iterations=n_it, branch_route="newton")
+    newton_why = res.failure.reason if res.failure is not None else "not converged"
+    # a short flux continuation from the bracketing state below the target
+    lam0 = max(qa, 0.0) / v_mm_per_s
+    hist_start = lambda xc, lo, hi, history: (                           # noqa: E731
+        Start(xc) if history.secant(lo, hi) is None else Start(history.secant(lo, hi), predicted=True))
+    cont = replace(flux_step, start=hist_start, exact_opts=None, reuse_across_steps=False,
+                   retry_within=2, lam0=lam0, lam1=1.0, progress=None,
+                   stepping=replace(flux_step.stepping or sp.step_opts, initial_fraction=0.25,
+                                    min_fraction=1e-4))
+    xc, cres = run_step(cont, xa)
+    n_it += cres.newton_iterations
+    if cres.converged:
+        return xc, dict(info, newton_iterations=n_it, branch_route="flux_continuation")
+    reached = cres.lam * v_mm_per_s * 1e3
+    diagnosis = (f"on the pressure-controlled branch the inflow {(v_mm_per_s + f_root) * 1e3:.6g} "
+                 f"um/s is reached at a supply pressure of {P_root:.6g} MPa ({n_eval} pressure "
+                 f"solves), but the flux-controlled Newton from that state failed ({newton_why}) and "
+                 f"a flux continuation from {qa * 1e3:.4g} um/s stopped at {reached:.4g} um/s ("
+                 + _explain(cres.failure, sp, "steady permeation") + ")")
+    return None, dict(info, diagnosis=diagnosis, newton_iterations=n_it)
 
 
 def supply_pressure(sp, x) -> float:

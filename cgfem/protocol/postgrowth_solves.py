@@ -74,13 +74,31 @@ def unload(sp, x, gs, dm_from, dm_to, *, name: str, progress=None, assembler=Non
                 start=start, retry_within=math.inf, progress=progress)
     t0 = time.perf_counter()
     x1, cres = run_step(step, x)
+    relaxed = None
     if not cres.converged:
-        _fail(sp, cres, f"{name} (constraints removed by unloading their reactions)", name)
+        # the continuation cut back to solver.stepping.min_fraction of the step: the dead-load
+        # path has a limit point there (docs/theory.md, "Robust steps"); the pseudo-time
+        # regularisation reaches the unloaded equilibrium past it
+        from cgfem.solver.relax import relax
+
+        x1, relaxed = relax(step, x1, cres.lam)
+        if not relaxed.converged:
+            from cgfem.protocol.permeation import _explain
+
+            raise NumericalError(
+                _explain(cres.failure, sp, f"{name} (constraints removed by unloading their reactions)")
+                + f" (reached {cres.lam:.1%} of the step with load cut-back down to "
+                f"{step.stepping.min_fraction:g} of it; a pseudo-time (viscous) regularisation from "
+                f"there reached {relaxed.lam:.1%} in {relaxed.steps} steps: {relaxed.reason})", step=name)
     x1, extra = _polish(sp, lambda y: asm.assemble(y, dm_to, gs, steady=True), x1, dm_to)
-    return x1, dict(name=name, steps=len(cres.steps),
-                    newton_iterations=cres.newton_iterations + extra,
-                    wall_s=time.perf_counter() - t0,
-                    released_force_N=float(np.abs(r).sum()))
+    out = dict(name=name, steps=len(cres.steps),
+               newton_iterations=cres.newton_iterations + extra + (relaxed.newton_iterations if relaxed else 0),
+               wall_s=time.perf_counter() - t0,
+               released_force_N=float(np.abs(r).sum()))
+    if relaxed is not None:
+        out["relaxation"] = dict(stalled_at=cres.lam, pseudo_time_steps=relaxed.steps,
+                                 newton_iterations=relaxed.newton_iterations)
+    return x1, out
 
 
 def compress(sp, x, gs, dm, target_mm: float, *, name: str, progress=None):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cgfem.errors import InputError, NumericalError, OutOfMemoryError
+from cgfem.errors import ContactLostError, InputError, NumericalError, OutOfMemoryError
 from cgfem.growth.params import GrowthParams, growth_params_from_config
 from cgfem.growth.state import Densities, SpecimenGrowth, grow
 from cgfem.growth.triggers import stimulated_mask
@@ -173,6 +173,21 @@ def record_day(ctx: RunContext, state: DayState, x_perm, stats, wall):
     return cf, stim
 
 
+def check_contact(ctx: RunContext, day: int, row: dict) -> None:
+    """The contact verdict of a recorded day (`protocol.contact_check`): a tensile solid stress_zz
+    at the supply platen (> 0, no tolerance) raises ContactLostError (status contact_lost)."""
+    cfg = ctx.cfg
+    szz = float(row["supply_stress_zz_MPa"])
+    if not cfg.protocol.contact_check or not szz > 0.0:
+        return
+    strain = 1.0 - platen_height_mm(cfg, day) / cfg.specimen.height_mm
+    raise ContactLostError(
+        f"contact lost: the solid stress at the supply platen is {szz:+.4g} MPa (tensile) at "
+        f"{100 * strain:.1f} % precompression; the disk would lift off the platen (a larger "
+        f"protocol.precompression keeps contact: cgfem design min-precompression)",
+        day=None, stress_MPa=szz)
+
+
 def write_tables(ctx: RunContext):
     t0 = time.perf_counter()
     tables = ctx.run_dir / "tables"
@@ -256,7 +271,7 @@ def _reequilibrate_gradually(ctx, state, sg_new):
 
 @dataclass
 class RunOutcome:
-    status: str            # run.json's words: done | numerical_failure | out_of_memory
+    status: str            # run.json's words: done | contact_lost | numerical_failure | out_of_memory
     failure: Exception | None
     ctx: RunContext
     info: dict
@@ -406,6 +421,7 @@ def run_protocol(cfg, sink: Sink | None = None, quiet: bool = True,
             progress.log(f"day {state.day}: pressure drop {row['pressure_drop_MPa']:.4f} MPa, "
                          f"supply stress {row['supply_stress_zz_MPa']:.4f} MPa, stimulated "
                          f"{row['stimulated_fraction']:.1%}, {st.newton_iterations} Newton its")
+            check_contact(ctx, state.day, row)
             if state.day == n_days:
                 break
             warm, ctx._warm_base = x_perm, state.x
@@ -414,10 +430,12 @@ def run_protocol(cfg, sink: Sink | None = None, quiet: bool = True,
             sink.day_state(ctx, state, warm=(warm, ctx._warm_base))
             progress.day_times.append(time.perf_counter() - t_day)
     except NumericalError as exc:
-        status, failure = "numerical_failure", exc
+        status, failure = ("contact_lost" if isinstance(exc, ContactLostError) else "numerical_failure"), exc
         if exc.day is None:
             exc.day = state.day
             exc.args = (f"day {state.day}: {exc.args[0]}",)
+        if status == "contact_lost":
+            progress.log(str(exc))
     except MemoryError as exc:
         status, failure = "out_of_memory", OutOfMemoryError.from_memory_error(exc, day=state.day)
     except KeyboardInterrupt:

@@ -2,8 +2,8 @@
 
 A worker evaluates its case in memory (``cgfem.evaluate``) and writes the case folder
 ``DIR/cases/case_NNNN/``: ``config.resolved.yaml`` (before the run), ``tables/*.csv`` (the tables a
-run folder would hold, 10 significant digits) and ``case.json`` (status, reason, wall time) once
-it is finished, plus ``error.txt`` (a traceback) if the case hit a bug. That is all by default: no
+run folder would hold, 10 significant digits) and ``case.json`` (status, reason, contact_lost_day,
+wall time) once it is finished, plus ``error.txt`` (a traceback) if the case hit a bug. That is all by default: no
 checkpoints, VTU or run.json (their content for a study is the status and reason in case.json).
 With ``keep_cases`` (``cgfem study --keep-cases``) each case is a full run folder as ``cgfem run``
 writes it (checkpoints, run.json; ``cgfem postgrow`` works on it) plus ``case.json``. A folder
@@ -45,6 +45,8 @@ STUDY_RESOLVED = "study.resolved.yaml"
 STUDY_CSV = "study.csv"
 CASES = "cases"
 CASE_JSON = "case.json"
+#: study.csv's columns between the varied values and the outcomes
+FIXED_COLUMNS = ("status", "reason", "contact_lost_day", "wall_s")
 CSV_EVERY_S = 30.0         # study.csv rewritten at most this often while cases run
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
 
@@ -59,20 +61,21 @@ class StudyRun:
     skipped: int
     wall_s: float
     workers: int
+    contact_lost: int = 0
 
 
 # ----------------------------------------------------------------------------------------- a case
 def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
     """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
     raises for a numerical or input problem: returns {status, reason, wall_s, outcomes} and writes
-    case_dir/case.json ({status, reason, wall_s})."""
+    case_dir/case.json ({status, reason, contact_lost_day, wall_s})."""
     t0 = time.perf_counter()
     case_dir = Path(case_dir)
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
     (case_dir / "config.resolved.yaml").write_text(config_yaml, encoding="utf-8")
-    status, reason, tables = "done", "", None
+    status, reason, tables, lost_day = "done", "", None, None
     try:
         from cgfem.config import load_config
         from cgfem.errors import CgfemError
@@ -85,7 +88,7 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
             else:
                 r = evaluate(cfg)
                 r.write_tables(case_dir / "tables")
-            status, reason, tables = r.status, r.reason, r.tables
+            status, reason, tables, lost_day = r.status, r.reason, r.tables, r.contact_lost_day
         except CgfemError as exc:
             status, reason = "failed", " ".join(str(exc).split())
             tables = _keep_partial(exc, case_dir, keep)
@@ -95,7 +98,8 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
         tables = _keep_partial(exc, case_dir, keep)
     from cgfem.study.outcomes import outcomes_from_tables
 
-    info = {"status": status, "reason": reason, "wall_s": round(time.perf_counter() - t0, 3)}
+    info = {"status": status, "reason": reason, "contact_lost_day": lost_day,
+            "wall_s": round(time.perf_counter() - t0, 3)}
     tmp = case_dir / (CASE_JSON + ".tmp")
     tmp.write_text(json.dumps(info), encoding="utf-8")
     tmp.replace(case_dir / CASE_JSON)
@@ -169,7 +173,7 @@ class StudyRows:
         else:                                     # a text value (a damaged table read back): as it is
             values = tuple(values)
         fixed = {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-                 "wall_s": info["wall_s"]}
+                 "contact_lost_day": info.get("contact_lost_day"), "wall_s": info["wall_s"]}
         self._rows[case.name] = (fixed, names, values)
 
     def __contains__(self, name) -> bool:
@@ -190,7 +194,7 @@ class StudyRows:
         from cgfem.study.outcomes import order_outcome_columns, split_outcome
 
         ordered = [self._rows[c.name] for c in study.cases if c.name in self._rows]
-        fixed_cols = ["case", *study.columns, "status", "reason", "wall_s"]
+        fixed_cols = ["case", *study.columns, *FIXED_COLUMNS]
         seen, first = set(), {}
         for _, names, _ in ordered:
             if id(names) not in seen:
@@ -198,6 +202,7 @@ class StudyRows:
                 first.update((k, None) for k in names if k not in first)
         outcome = order_outcome_columns([k for k in first if split_outcome(k) and k not in fixed_cols])
         head = pd.DataFrame([fixed for fixed, _, _ in ordered], columns=fixed_cols)
+        head["contact_lost_day"] = pd.array(head["contact_lost_day"].tolist(), dtype="Int64")  # empty unless lost
         if all(isinstance(v, np.ndarray) for _, _, v in ordered):
             where = {k: i for i, k in enumerate(outcome)}
             at: dict[int, tuple] = {}
@@ -303,11 +308,11 @@ def _run_locked(study, out_dir, todo, n_workers, scheduler, log, warm, keep_case
             write_study_csv(study, out_dir, rows)
             _stop(client, cluster)
     write_study_csv(study, out_dir, rows)
-    counts = {"done": 0, "no_steady_state": 0, "failed": 0}
+    counts = {"done": 0, "no_steady_state": 0, "contact_lost": 0, "failed": 0}
     for status in rows.statuses():
         counts[status] = counts.get(status, 0) + 1
     return StudyRun(out_dir, len(study.cases), counts["done"], counts["no_steady_state"], counts["failed"],
-                    skipped, time.perf_counter() - t0, n_workers)
+                    skipped, time.perf_counter() - t0, n_workers, counts["contact_lost"])
 
 
 def _start(n_workers: int, scheduler: str | None):
@@ -340,6 +345,21 @@ def _start(n_workers: int, scheduler: str | None):
     return client, cluster, n_workers
 
 
+def progress_line(elapsed: float, name: str, info: dict, finished: int, n: int, counts: dict,
+                  eta: float) -> str:
+    """The line logged when a case finishes: its status (and the short form of its reason,
+    `cgfem.evaluation.short_reason`), then the counts so far (done and failed always, the other
+    verdicts once they occur)."""
+    from cgfem.evaluation import short_reason
+
+    note = "" if info["status"] == "done" else f" ({info['status']}: {short_reason(info['reason'])})"
+    shown = [f"{counts.get('done', 0)} done"] + [f"{counts[k]} {k}" for k in counts
+                                                if k not in ("done", "failed") and counts[k]]
+    shown.append(f"{counts.get('failed', 0)} failed")
+    return (f"[{elapsed:7.1f} s] {name} {info['status']} in {info['wall_s']:.1f} s{note} | "
+            f"{finished}/{n}: {', '.join(shown)} | ETA {eta:.0f} s")
+
+
 def _stop(client, cluster) -> None:
     import contextlib
 
@@ -363,7 +383,8 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: Stud
                             keep_cases, key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
         futures[fut] = case
     n = len(todo)
-    finished = done = bad = 0
+    finished = 0
+    counts = {"done": 0, "no_steady_state": 0, "contact_lost": 0, "failed": 0}
     last_write, write_cost = time.perf_counter(), 0.0
     try:
         for fut in as_completed(futures):
@@ -380,13 +401,10 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: Stud
                 info["outcomes"] = case_outcomes(case_dir)     # what the lost worker had written
             rows.add(case, info, info.get("outcomes", {}))
             finished += 1
-            done += info["status"] == "done"
-            bad += info["status"] != "done"
+            counts[info["status"]] = counts.get(info["status"], 0) + 1
             elapsed = time.perf_counter() - t0
             eta = elapsed / finished * (n - finished)
-            note = "" if info["status"] == "done" else f" ({info['status']}: {info['reason'][:120]})"
-            log(f"[{elapsed:7.1f} s] {case.name} {info['status']} in {info['wall_s']:.1f} s{note} | "
-                f"{finished}/{n}: {done} done, {bad} failed | ETA {eta:.0f} s")
+            log(progress_line(elapsed, case.name, info, finished, n, counts, eta))
             now = time.perf_counter()
             if finished < n and now - last_write >= max(CSV_EVERY_S, 20.0 * write_cost):
                 write_study_csv(study, out_dir, rows)

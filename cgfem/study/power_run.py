@@ -1,6 +1,9 @@
 """`cgfem power STUDY_DIR [OTHER_DIR]`: read the study folders, write power.csv and the figures.
 
-The statistics are :mod:`cgfem.study.power`, the figures :mod:`cgfem.study.power_plots`.
+The statistics are :mod:`cgfem.study.power`, the figures :mod:`cgfem.study.power_plots`. Only the
+`done` rows enter the statistics; power.json beside power.csv states, per study, how many cases
+there were and the number and fraction of each verdict (done, no_steady_state, contact_lost,
+failed), so that the population the numbers describe is explicit (`verdict_summary`).
 """
 
 from __future__ import annotations
@@ -12,11 +15,31 @@ from cgfem.io.atomic import atomic_path
 from cgfem.study.power import PowerOptions, power_table, sd_value
 from cgfem.study.power_plots import plot_power
 
-__all__ = ["load_study_table", "run_power"]
+__all__ = ["VERDICTS", "load_study_table", "run_power", "verdict_summary"]
+
+#: the status words of study.csv, in the order they are reported
+VERDICTS = ("done", "no_steady_state", "contact_lost", "failed")
+
+
+def verdict_summary(status, label: str = "", study_dir=None) -> dict:
+    """{study, dir, n_cases_total, n_<verdict>, fraction_<verdict>} of a study.csv status column
+    (every verdict of VERDICTS, and any other status word found)."""
+    import pandas as pd
+
+    counts = pd.Series(status, dtype=object).value_counts()
+    words = list(VERDICTS) + sorted(str(w) for w in counts.index if w not in VERDICTS)
+    n = int(counts.sum())
+    out = {"study": label, "dir": str(study_dir) if study_dir is not None else "", "n_cases_total": n}
+    for w in words:
+        out[f"n_{w}"] = int(counts.get(w, 0))
+    for w in words:
+        out[f"fraction_{w}"] = (out[f"n_{w}"] / n) if n else float("nan")
+    return out
 
 
 def load_study_table(study_dir: Path):
-    """(done rows of study.csv, the study's resolved mapping)."""
+    """(done rows of study.csv, the study's resolved mapping); the verdict counts of all rows
+    (`verdict_summary`) are in the done rows' ``attrs["verdicts"]``."""
     import pandas as pd
     import yaml
 
@@ -32,7 +55,9 @@ def load_study_table(study_dir: Path):
         raise InputError(f"{csv}: corrupt study table ({exc})") from None
     if "status" not in df.columns:
         raise InputError(f"{csv}: expected a status column, got {', '.join(df.columns[:5])} ...")
-    return df[df["status"] == "done"].reset_index(drop=True), spec
+    done = df[df["status"] == "done"].reset_index(drop=True)
+    done.attrs["verdicts"] = verdict_summary(df["status"], study_dir=study_dir)
+    return done, spec
 
 
 
@@ -62,10 +87,26 @@ def run_power(study_dir: Path, other_dir: Path | None = None, out_dir: Path | No
     grid = lambda sp: [e["key"] for e in (sp or {}).get("vary", []) if "values" in e]  # noqa: E731
     spec_b = load_study_table(other_dir)[1] if other_dir is not None else None
     table = power_table(df_a, df_b, opt, grid(spec), grid(spec_b))
+    verdicts = [{**df_a.attrs["verdicts"], "study": "A"}]
+    if df_b is not None:
+        verdicts.append({**df_b.attrs["verdicts"], "study": "B"})
+    table.attrs["verdicts"] = verdicts
     out_dir = Path(out_dir) if out_dir is not None else Path(study_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "power.csv"
     with atomic_path(path) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
+    _write_verdicts(out_dir / "power.json", verdicts)
     figs = plot_power(table, out_dir, opt) if figures and len(table) else []
     return table, path, figs, opt
+
+
+def _write_verdicts(path: Path, verdicts: list[dict]) -> None:
+    """power.json: the verdict counts of the studies behind power.csv (study A, and B if given)."""
+    import json
+
+    from cgfem.io.atomic import atomic_write_text
+
+    doc = {"note": "power.csv uses the done rows of each study only; the other verdicts are counted here",
+           "studies": verdicts}
+    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
