@@ -498,11 +498,23 @@ def _finish(ctx, cfg, t_start, status, failure, write_run_json):
         "dofmaps": {k: {"free_dofs": int(d.nfree), "nnz": int(d.nnz), **d.stats}
                     for k, d in dms.items()},
         "steps": ctx.steps,
+        "remedies": remedies(ctx),
     }
     if write_run_json is not None:
         write_run_json(ctx.run_dir / "run.json", cfg, info)
         ctx.progress.log(f"{status}: wall {info['wall_s']:.1f} s -> {ctx.run_dir}")
     return info
+
+
+def remedies(ctx) -> dict:
+    """The days on which a solver remedy was needed (docs/theory.md, "Robust steps"): the steady
+    state solved on the pressure-controlled branch after a stalled flux continuation, and the
+    postgrowth unloading steps finished by the pseudo-time regularisation."""
+    branch = sorted({int(s["day"]) for s in ctx.steps
+                     if s.get("day") is not None and (s.get("extra") or {}).get("via_pressure_control")})
+    relaxed = sorted((int(r.day), name) for r in ctx.postgrowth for name, st in r.stats.items()
+                     if isinstance(st, dict) and "relaxation" in st)
+    return {"pressure_branch_days": branch, "relaxed_steps": [f"day {d}: {n}" for d, n in relaxed]}
 
 
 def run_postgrowth(cfg, run_dir, days=None):

@@ -75,7 +75,7 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
     (case_dir / "config.resolved.yaml").write_text(config_yaml, encoding="utf-8")
-    status, reason, tables, lost_day = "done", "", None, None
+    status, reason, tables, lost_day, fixes = "done", "", None, None, {}
     try:
         from cgfem.config import load_config
         from cgfem.errors import CgfemError
@@ -89,6 +89,7 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
                 r = evaluate(cfg)
                 r.write_tables(case_dir / "tables")
             status, reason, tables, lost_day = r.status, r.reason, r.tables, r.contact_lost_day
+            fixes = r.info.get("remedies") or {}
         except CgfemError as exc:
             status, reason = "failed", " ".join(str(exc).split())
             tables = _keep_partial(exc, case_dir, keep)
@@ -101,7 +102,8 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
     info = {"status": status, "reason": reason, "contact_lost_day": lost_day,
             "wall_s": round(time.perf_counter() - t0, 3)}
     tmp = case_dir / (CASE_JSON + ".tmp")
-    tmp.write_text(json.dumps(info), encoding="utf-8")
+    # case.json also names the solver remedies the case needed (not a study.csv column)
+    tmp.write_text(json.dumps({**info, "remedies": fixes} if any(fixes.values()) else info), encoding="utf-8")
     tmp.replace(case_dir / CASE_JSON)
     return {**info, "outcomes": outcomes_from_tables(tables) if tables else {}}
 
