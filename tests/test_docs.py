@@ -274,7 +274,13 @@ def test_shown_command_lines_parse_and_validate(page, words, tmp_path, monkeypat
     overrides = list(params.get("overrides", ()))
     runner = CliRunner()
     if "config" in params and (ROOT / params["config"]).is_file():
-        res = runner.invoke(cli, ["validate", str(params["config"]), *sum((["--set", o] for o in overrides), [])])
+        from cgfem_cli.design_cmd import is_study_file
+
+        sets = sum((["--set", o] for o in overrides), [])
+        if is_study_file(ROOT / params["config"]):      # cgfem design KIND STUDY.yaml --coverage C
+            res = runner.invoke(cli, ["study", str(params["config"]), "--dry-run", "--out", str(tmp_path / "s"), *sets])
+        else:
+            res = runner.invoke(cli, ["validate", str(params["config"]), *sets])
         assert res.exit_code == 0, res.output
     if cmd.name == "fit":
         from cgfem.config.schema_table import schema_rows

@@ -209,7 +209,9 @@ def run_jobs(jobs: list[dict], base_data: dict, workers: int | None, scheduler: 
             finished += 1
             elapsed = time.perf_counter() - t0
             eta = elapsed / finished * (len(jobs) - finished)
-            note = "" if res["status"] == "done" else f" ({res['status']}: {res['reason'][:120]})"
+            from cgfem.evaluation import short_reason
+
+            note = "" if res["status"] == "done" else f" ({res['status']}: {short_reason(res['reason'])})"
             log(f"[{elapsed:7.1f} s] run {finished}/{len(jobs)}: {jobs[i]['label']} {res['status']} in "
                 f"{res['wall_s']:.1f} s{note} | ETA {eta:.0f} s")
             if res["status"] != "done":         # the plan needs every run: stop at the first failure

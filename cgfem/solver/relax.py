@@ -98,8 +98,8 @@ def relax(step, x0: np.ndarray, lam0: float, *, eta0: float = 1e-2, eta_max: flo
     when not converged, x is the last pseudo-time state and RelaxResult.reason says why."""
     dm, model, scales = step.dm, step.model, step.scales
     lam1 = step.lam1
-    opts = replace(step.opts, reuse_factorization=False, max_iter=max(step.opts.max_iter, 30))
-    final = replace(opts, max_iter=final_iter)
+    opts = replace(step.opts, reuse_factorization=False)        # full Newton, the configured limits
+    final = replace(opts, max_iter=min(opts.max_iter, final_iter))
     ev0 = step.residual(lam0)(x0)
     if not ev0.ok:
         return x0, RelaxResult(False, lam0, 0, 0, eta0, None, "the start state is not admissible")
