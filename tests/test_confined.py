@@ -291,7 +291,9 @@ def test_refined_columns_converge_to_the_exact_1d_capacity(law):
 
 def _mesh_limited(n=12, days=1, pg=()):
     over = {"material": {"permeability": {"k0_m2_per_Pa_s": 1.0e-15}},
-            "protocol": {"growth": {"days": days}}, "postgrowth": {"days": list(pg)},
+            # contact_check off: this impermeable disk's supply platen stress turns tensile at
+            # 0.5 um/s (a contact_lost verdict); the capacity is what these tests are about
+            "protocol": {"growth": {"days": days}, "contact_check": False}, "postgrowth": {"days": list(pg)},
             "output": {"vtu": False, "figures": False}}
     return small_config(over, kind="axisymmetric", n_thickness=n, n_radial=3)
 
