@@ -30,13 +30,19 @@ def test_twenty_hostile_draws_on_two_workers_have_no_failed_case(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["case_0069", "case_0175"])
-def test_shipped_cases_whose_flux_continuation_stalled_are_done(name):
+def test_shipped_cases_whose_flux_continuation_stalled_are_not_failed(name):
     """Day 4 (case_0069) and day 0 (case_0175) of the shipped shear study stalled in the flux
     continuation of the model's Newton although the pressure-controlled branch passes the target;
-    the confined column solves them."""
+    the confined column solves them. case_0175's day-0 steady state has a tensile supply-platen
+    stress (a contact_lost verdict on day 0, with its day-0 row); case_0069 keeps contact."""
     import cgfem
 
     study = load_study(CONFIGS / "study_power_shear.yaml")
     case = next(c for c in study.cases if c.name == name)
     r = cgfem.evaluate(case.cfg, postgrowth=False)
-    assert r.status == "done", r.reason
+    assert r.status in {"done", "contact_lost"}, r.reason
+    assert 0 in r.days_completed and len(r.tables["daily"]) >= 1
+    if r.status == "contact_lost":
+        assert r.tables["daily"]["supply_stress_zz_MPa"].iloc[-1] > 0
+    else:
+        assert (r.tables["daily"]["supply_stress_zz_MPa"] <= 0).all()

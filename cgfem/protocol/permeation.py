@@ -147,7 +147,8 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
     if not cres.converged:
         reached = cres.lam * velocity_mm_per_s * 1e3
         target = velocity_mm_per_s * 1e3
-        diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s)
+        # on the mesh (not the column): the pressure branch brackets the target with mesh states
+        diag = flux_capacity(sp, x_start, gs, velocity_mm_per_s, column=False)
         tried = ""
         if diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.bracket is not None:
             # a steady state exists: solve the target on the pressure-controlled branch
@@ -160,18 +161,6 @@ def permeate_steady(sp, x, gs, velocity_mm_per_s: float, *, current_area=True, p
                 stats.wall_s = time.perf_counter() - t0
                 return xn, stats
             tried = "; " + branch["diagnosis"]
-        elif diag.max_flux_mm_per_s >= velocity_mm_per_s and diag.x_at_max is not None:
-            # traced on the exact column (no bracket): one Newton solve at the target flux from
-            # the column's pressure-controlled state
-            xn, res = run_step(replace(step, stepping=None, start=None, reuse_across_steps=False),
-                               diag.x_at_max)
-            if res.converged:
-                stats.converged = True
-                stats.newton_iterations += res.newton_iterations
-                stats.extra.update(via_pressure_control=True, velocity_fraction_reached=1.0)
-                stats.wall_s = time.perf_counter() - t0
-                return xn, stats
-            tried = "; the flux-controlled Newton from the column's pressure-controlled state failed"
         if diag.max_flux_mm_per_s < velocity_mm_per_s:
             from cgfem.protocol.capacity import steady_state_verdict
 
@@ -224,18 +213,19 @@ def pressure_step(sp, gs, v_scale_mm_per_s: float) -> Step:
 
 
 def flux_capacity(sp, x_drained, gs, v_target_mm_per_s: float, dp0_MPa: float = 0.05,
-                  dp_max_MPa: float = 20.0) -> FluxCapacity:
+                  dp_max_MPa: float = 20.0, column: bool = True) -> FluxCapacity:
     """Trace the steady flux as a function of a prescribed supply pressure (drain p = 0).
 
     Pressure control has a solution up to pore collapse even where flux control has none: if the
     flux peaks below the target, no steady state exists at that flux (the compacting drain layer
     throttles the flow faster than the pressure drives it). Stops at the peak, at the target, or
     when the drain-side pores close. A laterally uniform specimen is traced on its exact confined
-    column (`Column.pressure_trace`, the same stepping; cgfem/protocol/confined.py).
+    column (`Column.pressure_trace`, the same stepping; cgfem/protocol/confined.py) unless
+    `column` is False (the mesh's continuation, which also brackets the target: `bracket`).
     """
     from cgfem.protocol.predictor import column_for
 
-    col = column_for(sp, gs)
+    col = column_for(sp, gs) if column else None
     s = None if col is None else col.uniform(x_drained)
     if s is not None and col.isotropic(col.layer_stress(s[0])[1]):
         # a laterally uniform confined specimen: the same continuation on its exact column
