@@ -46,7 +46,7 @@ STUDY_CSV = "study.csv"
 CASES = "cases"
 CASE_JSON = "case.json"
 #: study.csv's columns between the varied values and the outcomes
-FIXED_COLUMNS = ("status", "reason", "contact_lost_day", "wall_s")
+FIXED_COLUMNS = ("status", "reason", "contact_lost_day", "wall_s", "mesh_n_thickness")
 CSV_EVERY_S = 30.0         # study.csv rewritten at most this often while cases run
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
 
@@ -65,11 +65,14 @@ class StudyRun:
 
 
 # ----------------------------------------------------------------------------------------- a case
-def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
+def run_case(case_dir: str, config_yaml: str, keep: bool = False, refine: bool = False) -> dict:
     """Run one case into `case_dir` (a worker task; see the module doc for what it writes). Never
-    raises for a numerical or input problem: returns {status, reason, wall_s, outcomes} and writes
-    case_dir/case.json ({status, reason, contact_lost_day, wall_s}, and the solver remedies the case
-    needed, if any).
+    raises for a numerical or input problem: returns {status, reason, wall_s, mesh_n_thickness,
+    outcomes} and writes case_dir/case.json ({status, reason, contact_lost_day, wall_s,
+    mesh_n_thickness}, and the solver remedies the case needed, if any).
+    `refine`: the study's refine_on_capacity (`cgfem.study.refine`: a case rerun at a finer mesh
+    keeps that mesh's config in config.resolved.yaml and the digest of the submitted config in
+    case.json).
 
     One attempt at a case at a time: an attempt holds the lock file ``.case_NNNN.lock`` beside the
     folder while it runs. Dask cannot stop a running task, so after the study process is killed the
@@ -81,11 +84,18 @@ def run_case(case_dir: str, config_yaml: str, keep: bool = False) -> dict:
     case_dir.parent.mkdir(parents=True, exist_ok=True)
     with wait_lock(case_dir.parent / f".{case_dir.name}.lock"):
         info = _finished(case_dir)
-        if info is not None and _same_text(case_dir / "config.resolved.yaml", config_yaml):
+        if info is not None and (_same_text(case_dir / "config.resolved.yaml", config_yaml)
+                                 or info.get("submitted_config_sha256") == _digest(config_yaml)):
             from cgfem.study.outcomes import case_outcomes
 
             return {**info, "outcomes": case_outcomes(case_dir)}
-        return _run_case(case_dir, config_yaml, keep)
+        return _run_case(case_dir, config_yaml, keep, refine)
+
+
+def _digest(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _same_text(path: Path, text: str) -> bool:
@@ -95,25 +105,34 @@ def _same_text(path: Path, text: str) -> bool:
         return False
 
 
-def _run_case(case_dir: Path, config_yaml: str, keep: bool) -> dict:
+def _run_case(case_dir: Path, config_yaml: str, keep: bool, refine: bool = False) -> dict:
     t0 = time.perf_counter()
     if case_dir.exists():
         shutil.rmtree(case_dir)            # an unfinished earlier attempt: start again
     case_dir.mkdir(parents=True)
     (case_dir / "config.resolved.yaml").write_text(config_yaml, encoding="utf-8")
-    status, reason, tables, lost_day, fixes = "done", "", None, None, {}
+    status, reason, tables, n_thickness, lost_day, fixes = "done", "", None, None, None, {}
     try:
-        from cgfem.config import load_config
+        from cgfem.config import dump_config, load_config
         from cgfem.errors import CgfemError
         from cgfem.evaluation import evaluate, evaluate_run_folder
+        from cgfem.study.refine import evaluate_refined
 
         cfg = load_config(case_dir / "config.resolved.yaml")
+        n_thickness = cfg.mesh.n_thickness
+
+        def rerun(c):                      # a finer mesh: the case folder holds its run only
+            shutil.rmtree(case_dir)
+            case_dir.mkdir(parents=True)
+            (case_dir / "config.resolved.yaml").write_text(dump_config(c), encoding="utf-8")
+
         try:
             if keep:
-                r = evaluate_run_folder(cfg, case_dir)
+                r, cfg = evaluate_refined(cfg, lambda c: evaluate_run_folder(c, case_dir), refine, rerun)
             else:
-                r = evaluate(cfg)
+                r, cfg = evaluate_refined(cfg, evaluate, refine, rerun)
                 r.write_tables(case_dir / "tables")
+            n_thickness = cfg.mesh.n_thickness
             status, reason, tables, lost_day = r.status, r.reason, r.tables, r.contact_lost_day
             fixes = r.info.get("remedies") or {}
         except CgfemError as exc:
@@ -126,7 +145,9 @@ def _run_case(case_dir: Path, config_yaml: str, keep: bool) -> dict:
     from cgfem.study.outcomes import outcomes_from_tables
 
     info = {"status": status, "reason": reason, "contact_lost_day": lost_day,
-            "wall_s": round(time.perf_counter() - t0, 3)}
+            "wall_s": round(time.perf_counter() - t0, 3), "mesh_n_thickness": n_thickness}
+    if not _same_text(case_dir / "config.resolved.yaml", config_yaml):
+        info["submitted_config_sha256"] = _digest(config_yaml)       # rerun at a finer mesh
     tmp = case_dir / (CASE_JSON + ".tmp")
     # case.json also names the solver remedies the case needed (not a study.csv column)
     tmp.write_text(json.dumps({**info, "remedies": fixes} if any(fixes.values()) else info), encoding="utf-8")
@@ -201,7 +222,8 @@ class StudyRows:
         else:                                     # a text value (a damaged table read back): as it is
             values = tuple(values)
         fixed = {"case": case.name, **case.values, "status": info["status"], "reason": info["reason"],
-                 "contact_lost_day": info.get("contact_lost_day"), "wall_s": info["wall_s"]}
+                 "contact_lost_day": info.get("contact_lost_day"), "wall_s": info["wall_s"],
+                 "mesh_n_thickness": info.get("mesh_n_thickness")}
         self._rows[case.name] = (fixed, names, values)
 
     def __contains__(self, name) -> bool:
@@ -408,7 +430,8 @@ def _run_all(client, study, todo, out_dir: Path, log, n_workers: int, rows: Stud
     futures = {}
     for case in todo:
         fut = client.submit(run_case, str((out_dir / CASES / case.name).resolve()), dump_config(case.cfg),
-                            keep_cases, key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
+                            keep_cases, study.spec.refine_on_capacity,
+                            key=f"cgfem-{study.spec.name}-{case.name}", pure=False)
         futures[fut] = case
     n = len(todo)
     finished = 0

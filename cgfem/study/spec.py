@@ -12,7 +12,9 @@ N (2k + 2) cases for k sampled keys, no grid axes: see :mod:`cgfem.study.sensiti
 uniform with ``mean`` and ``cv`` or ``sd``, optional ``low``/``high`` truncation; uniform takes
 ``low`` and ``high``; or ``from_fit: FIT_DIR``, the keys of a `cgfem fit` drawn jointly:
 :mod:`cgfem.study.from_fit`), ``correlation`` (``[{keys: [A, B], r: R}, ...]`` between sampled
-keys: :mod:`cgfem.study.sampling`), ``power`` (defaults of ``cgfem power``). A varied
+keys: :mod:`cgfem.study.sampling`), ``power`` (defaults of ``cgfem power``), ``refine_on_capacity``
+(rerun a case stopped by a mesh verdict at the resolution the verdict names:
+:mod:`cgfem.study.refine`). A varied
 ``specimen.composition.<c>.volume_fraction`` must name the constituent that keeps the four fractions
 summing to 1 (``balance: water``).
 """
@@ -98,6 +100,10 @@ class StudySpec(_Strict):
     correlation: Annotated[list[CorrelationEntry], Field(strict=False)] = Field(
         default_factory=list, description="pairwise correlations between sampled keys: [{keys: [A, B], r: R}, ...]")
     power: PowerSpec = PowerSpec()
+    refine_on_capacity: bool = Field(
+        False, description="a case that stops because its mesh cannot carry a steady state the "
+                           "specimen has (reason 'day <d>: mesh: ...') is run again with the "
+                           "mesh.n_thickness the verdict names, instead of being a failed row")
 
 
 @dataclass
