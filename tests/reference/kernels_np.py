@@ -108,3 +108,85 @@ def permeability_np(J, phi_s_ref, law, k0, M, e0):
     else:
         raise ValueError(law)
     return np.where(e > 0.0, k, np.nan)
+
+
+# ----------------------------------------------------------------------------- u-p element form
+def virtual_gradients_3d_np(dN):
+    """Dense virtual deformation gradients B (nel, nqp, 3 nen, 3, 3) of the 3D displacement dofs
+    (node-major, component c = x, y, z): a unit displacement of node a along e_c gives
+    dF = e_c (x) Grad N_a."""
+    nel, nqp, nen, _ = dN.shape
+    B = np.zeros((nel, nqp, nen, 3, 3, 3))
+    for c in range(3):
+        B[:, :, :, c, c, :] = dN
+    return B.reshape(nel, nqp, 3 * nen, 3, 3)
+
+
+def virtual_gradients_axi_np(dN, Nq, Rq):
+    """Dense virtual deformation gradients (nel, nqp, 2 nen, 3, 3) of the axisymmetric dofs
+    (u_r, u_z) per node in the cylindrical frame (r, theta, z): grad u of u = N_a e_r is
+    [[dN_a/dR, 0, dN_a/dZ], [0, N_a / R, 0], [0, 0, 0]] (the hoop stretch r / R), of u = N_a e_z
+    [[0, 0, 0], [0, 0, 0], [dN_a/dR, 0, dN_a/dZ]]. dN (nel, nqp, nen, 3) in (R, theta, Z)."""
+    nel, nqp, nen, _ = dN.shape
+    B = np.zeros((nel, nqp, nen, 2, 3, 3))
+    B[:, :, :, 0, 0, 0] = dN[..., 0]
+    B[:, :, :, 0, 0, 2] = dN[..., 2]
+    B[:, :, :, 0, 1, 1] = Nq[None, :, :] / Rq[:, :, None]
+    B[:, :, :, 1, 2, 0] = dN[..., 0]
+    B[:, :, :, 1, 2, 2] = dN[..., 2]
+    return B.reshape(nel, nqp, 2 * nen, 3, 3)
+
+
+def _inv_T(F):
+    return np.swapaxes(np.linalg.inv(F), -1, -2)
+
+
+def _complex_step(fun, F, h=1e-30):
+    """d fun / dF (..., out..., 3, 3) by complex step, fun analytic in F."""
+    cols = []
+    for k in range(3):
+        for L in range(3):
+            Fc = F.astype(complex)
+            Fc[..., k, L] += 1j * h
+            cols.append(np.imag(fun(Fc)) / h)
+    d = np.stack(cols, axis=-1)
+    return d.reshape(d.shape[:-1] + (3, 3))
+
+
+def up_element_np(B, dN, Nq, dV, F, P, A, pe, k, dk, Jn, c_mass, s_darcy):
+    """Blocks of the u-p element residual and tangent, literally from the weak form
+    (docs/theory.md, "Biphasic formulation"):
+
+        R_u[m] = sum_q (P - p J F^-T) : B_m dV
+        R_p[a] = sum_q [ -c_m (J - J_n) N_a - s Grad N_a . J k(J) C^-1 Grad p ] dV
+
+    with the displacement dofs entering only through F (dF/du_m = B_m) and the pressure through p
+    and Grad p. The solid part dP/dF = A is given; the derivatives of the pressure and Darcy terms
+    by F are taken by complex step, k(J) linearised as k + dk (J - J_q). Returns
+    (R_u (nel, nu), R_p (nel, nen), K_uu, K_up, K_pu, K_pp)."""
+    J = np.linalg.det(F)
+    p = np.einsum("qa,ea->eq", Nq, pe)
+    G = np.einsum("eqaI,ea->eqI", dN, pe)
+
+    def pressure_stress(Fc):
+        return -(p * np.linalg.det(Fc))[..., None, None] * _inv_T(Fc)
+
+    def flow(Fc):                      # pressure-row integrand (nel, nqp, nen) per unit weight
+        Jc = np.linalg.det(Fc)
+        kc = k + dk * (Jc - J)
+        Fi = np.linalg.inv(Fc)
+        K = (Jc * kc)[..., None, None] * (Fi @ np.swapaxes(Fi, -1, -2))
+        flux = np.einsum("eqaI,eqIJ,eqJ->eqa", dN, K, G)
+        return -c_mass * (Jc - Jn)[..., None] * Nq[None] - s_darcy * flux
+
+    R_u = np.einsum("eqiJ,eqmiJ,eq->em", P + pressure_stress(F), B, dV)
+    R_p = np.einsum("eqa,eq->ea", flow(F), dV)
+    At = A + _complex_step(pressure_stress, F)
+    K_uu = np.einsum("eqmiJ,eqiJkL,eqnkL,eq->emn", B, At, B, dV, optimize=True)
+    dJ = J[..., None, None] * _inv_T(F)                     # d J / d F
+    K_up = -np.einsum("eqiJ,eqmiJ,qb,eq->emb", dJ, B, Nq, dV, optimize=True)
+    K_pu = np.einsum("eqakL,eqnkL,eq->ean", _complex_step(flow, F), B, dV, optimize=True)
+    Fi = np.linalg.inv(F)
+    Kr = (J * k)[..., None, None] * (Fi @ np.swapaxes(Fi, -1, -2))
+    K_pp = -s_darcy * np.einsum("eqaI,eqIJ,eqbJ,eq->eab", dN, Kr, dN, dV, optimize=True)
+    return R_u, R_p, K_uu, K_up, K_pu, K_pp
