@@ -65,6 +65,16 @@ def matmul3(a, b, out):
             out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
 
 
+@njit(cache=True, inline="always")
+def fibre_image(F, v, a):
+    """(u, |u|^2) with u = F v[a] (3-tuple): the image of fibre direction a and its squared
+    stretch I4 (inlined: called per fibre family and point)."""
+    u = (F[0, 0] * v[a, 0] + F[0, 1] * v[a, 1] + F[0, 2] * v[a, 2],
+         F[1, 0] * v[a, 0] + F[1, 1] * v[a, 1] + F[1, 2] * v[a, 2],
+         F[2, 0] * v[a, 0] + F[2, 1] * v[a, 1] + F[2, 2] * v[a, 2])
+    return u, u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+
+
 # ----------------------------------------------------------------------------- Cauchy stress
 
 
@@ -100,23 +110,13 @@ def col_cauchy_into(Fe, mu, fib_dir, fib_mod, out):
         for j in range(i, 3):
             bij = Fe[i, 0] * Fe[j, 0] + Fe[i, 1] * Fe[j, 1] + Fe[i, 2] * Fe[j, 2]
             out[i, j] = mu * (bij - (1.0 if i == j else 0.0))
-    u0 = 0.0
-    u1 = 0.0
-    u2 = 0.0
     for a in range(fib_dir.shape[0]):
-        d0, d1, d2 = fib_dir[a, 0], fib_dir[a, 1], fib_dir[a, 2]
-        u0 = Fe[0, 0] * d0 + Fe[0, 1] * d1 + Fe[0, 2] * d2
-        u1 = Fe[1, 0] * d0 + Fe[1, 1] * d1 + Fe[1, 2] * d2
-        u2 = Fe[2, 0] * d0 + Fe[2, 1] * d1 + Fe[2, 2] * d2
-        I4 = u0 * u0 + u1 * u1 + u2 * u2
+        u, I4 = fibre_image(Fe, fib_dir, a)
         if I4 > 1.0:
             f = fib_mod[a] * (I4 - 1.0) * (I4 - 1.0)
-            out[0, 0] += f * u0 * u0
-            out[0, 1] += f * u0 * u1
-            out[0, 2] += f * u0 * u2
-            out[1, 1] += f * u1 * u1
-            out[1, 2] += f * u1 * u2
-            out[2, 2] += f * u2 * u2
+            for i in range(3):
+                for j in range(i, 3):
+                    out[i, j] += f * u[i] * u[j]
     r = 1.0 / J
     for i in range(3):
         for j in range(i, 3):
@@ -215,40 +215,24 @@ def pk1_point(F, pgc, alpha2, mu_c, G, b, kb, P, A, want_A, Finv, S):
                     for l in range(3):
                         A[i, j, k, l] = c1 * fji * Finv[l, k] + c2 * fjk * Finv[l, i]
     for a in range(b.shape[0]):
-        b0, b1, b2 = b[a, 0], b[a, 1], b[a, 2]
-        u0 = F[0, 0] * b0 + F[0, 1] * b1 + F[0, 2] * b2
-        u1 = F[1, 0] * b0 + F[1, 1] * b1 + F[1, 2] * b2
-        u2 = F[2, 0] * b0 + F[2, 1] * b1 + F[2, 2] * b2
-        d = u0 * u0 + u1 * u1 + u2 * u2 - 1.0
+        u, I4 = fibre_image(F, b, a)
+        d = I4 - 1.0
         if d > 0.0:
             f = kb[a] * d * d
-            P[0, 0] += f * u0 * b0
-            P[0, 1] += f * u0 * b1
-            P[0, 2] += f * u0 * b2
-            P[1, 0] += f * u1 * b0
-            P[1, 1] += f * u1 * b1
-            P[1, 2] += f * u1 * b2
-            P[2, 0] += f * u2 * b0
-            P[2, 1] += f * u2 * b1
-            P[2, 2] += f * u2 * b2
+            for i in range(3):
+                for j in range(3):
+                    P[i, j] += f * u[i] * b[a, j]
             if want_A:
                 for i in range(3):
                     for j in range(3):
                         S[i, j] += f * b[a, i] * b[a, j]
                 g = 4.0 * kb[a] * d
                 for i in range(3):
-                    ui = u0 if i == 0 else (u1 if i == 1 else u2)
                     for j in range(3):
-                        w = g * ui * b[a, j]
-                        A[i, j, 0, 0] += w * u0 * b0
-                        A[i, j, 0, 1] += w * u0 * b1
-                        A[i, j, 0, 2] += w * u0 * b2
-                        A[i, j, 1, 0] += w * u1 * b0
-                        A[i, j, 1, 1] += w * u1 * b1
-                        A[i, j, 1, 2] += w * u1 * b2
-                        A[i, j, 2, 0] += w * u2 * b0
-                        A[i, j, 2, 1] += w * u2 * b1
-                        A[i, j, 2, 2] += w * u2 * b2
+                        w = g * u[i] * b[a, j]
+                        for k in range(3):
+                            for l in range(3):
+                                A[i, j, k, l] += w * u[k] * b[a, l]
     if want_A:
         # delta_ik [ mu G_LJ + sum_a k_a f_a b_aL b_aJ ] / det Hc   (S is symmetric)
         for i in range(3):
@@ -258,38 +242,38 @@ def pk1_point(F, pgc, alpha2, mu_c, G, b, kb, P, A, want_A, Finv, S):
     return 0
 
 
+@njit(cache=True)
+def pk1_workspace(nf):
+    """Scratch arrays of `element_setup` and `pk1_point` for nf fibre families:
+    (G (3, 3), b (nf, 3), kb (nf,), Finv (3, 3), S (3, 3), P (3, 3), A (3, 3, 3, 3))."""
+    return (np.empty((3, 3)), np.empty((nf, 3)), np.empty(nf), np.empty((3, 3)), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty((3, 3, 3, 3)))
+
+
 @njit(cache=True, parallel=True)
+def _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, want_A, status):
+    """P (and A if want_A) at every point into P[e, q], A[e, q]; status (nel, nqp)."""
+    nel, nqp = F.shape[0], F.shape[1]
+    for e in prange(nel):
+        G, b, kb, Finv, S, _, Aw = pk1_workspace(fib_dir.shape[0])
+        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
+        for q in range(nqp):
+            Aq = A[e, q] if want_A else Aw
+            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], Aq, want_A, Finv, S)
+
+
+@njit(cache=True)
 def solid_pk1_tangent(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, status):
     """Solid-matrix PK1 stress P (nel, nqp, 3, 3) [MPa] relative to the FE reference and its exact
     tangent A[e, q, i, J, k, L] = dP_iJ/dF_kL (nel, nqp, 3, 3, 3, 3) [MPa]; status (nel, nqp) int8."""
-    nel, nqp = F.shape[0], F.shape[1]
-    nf = fib_dir.shape[0]
-    for e in prange(nel):
-        G = np.empty((3, 3))
-        b = np.empty((nf, 3))
-        kb = np.empty(nf)
-        Finv = np.empty((3, 3))
-        S = np.empty((3, 3))
-        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
-        for q in range(nqp):
-            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], A[e, q], True, Finv, S)
+    _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, True, status)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def solid_pk1(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, status):
     """Solid-matrix PK1 stress P (nel, nqp, 3, 3) [MPa] only (residual evaluation); status int8."""
-    nel, nqp = F.shape[0], F.shape[1]
-    nf = fib_dir.shape[0]
-    for e in prange(nel):
-        G = np.empty((3, 3))
-        b = np.empty((nf, 3))
-        kb = np.empty(nf)
-        Finv = np.empty((3, 3))
-        S = np.empty((3, 3))
-        A = np.empty((3, 3, 3, 3))  # unused (want_A = False)
-        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
-        for q in range(nqp):
-            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], A, False, Finv, S)
+    _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, np.empty((0, 0, 3, 3, 3, 3)),
+                False, status)
 
 
 # ----------------------------------------------------------------------------- stress-free Newton
@@ -370,14 +354,7 @@ def stress_free_newton(U0, Gp, Gc, pg_follows, alpha1, alpha2, mu, fib_dir, fib_
     the Cauchy stress [MPa]; converged when max |T| <= tol. Backtracking halves the step until
     max |T| decreases. Returns (U (3, 3), iterations, converged).
     """
-    nf = fib_dir.shape[0]
-    G = np.empty((3, 3))
-    b = np.empty((nf, 3))
-    kb = np.empty(nf)
-    Finv = np.empty((3, 3))
-    S = np.empty((3, 3))
-    P = np.empty((3, 3))
-    A = np.empty((3, 3, 3, 3))
+    G, b, kb, Finv, S, P, A = pk1_workspace(fib_dir.shape[0])
     Tm = np.empty((3, 3))
     r = np.empty(6)
     Jac = np.empty((6, 6))

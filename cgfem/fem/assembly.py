@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from cgfem.constitutive import kernels as ck
 from cgfem.constitutive.permeability import permeability
-from cgfem.fem import kernels as fk
+from cgfem.fem.sparsity import scatter, scatter_vector
 from cgfem.state import GrowthState
 
 __all__ = ["Assembler", "Evaluation", "GrowthState"]
@@ -118,18 +118,18 @@ class Assembler:
         m.element_matrices(F, P, A, p, self._k, self._dk, Jn, c_mass, s, with_tangent,
                            fused=fused, gs=gs, params=prm, status=self._status)
         Rg = np.zeros(m.ndof)
-        fk.scatter_vector(m._Re, m.edofs, Rg)
+        scatter_vector(m._Re, m.edofs, Rg)
         use_faces = velocity != 0.0
         if use_faces:
             m.face_matrices(u, s * velocity, current_area)
-            fk.scatter_vector(m._Rf, m.fdofs, Rg)
+            scatter_vector(m._Rf, m.fdofs, Rg)
         if f_ext is not None:
             Rg -= f_ext
         K = None
         if with_tangent:
             data = np.zeros(dm.nnz)
-            fk.scatter(m._Ke, dm.pos_e, data)
+            scatter(m._Ke, dm.pos_e, data)
             if use_faces:
-                fk.scatter(m._Kf, dm.pos_f, data)
+                scatter(m._Kf, dm.pos_f, data)
             K = sp.csr_matrix((data, dm.indices, dm.indptr), shape=(dm.nfree, dm.nfree))
         return Evaluation(Rg[dm.free], K, Rg, J, float(J.min()), float(pore.min()), worst, True)

@@ -147,10 +147,14 @@ class AxisymmetricModel(DiscreteModel):
         ak.axi_deformation_gradient(b.dN, b.Nq, self.Rq, np.ascontiguousarray(u[self.tE]), F)
         return np.linalg.det(F)
 
-    def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, **_):
+    def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, *,
+                         fused=False, gs=None, params=None, status=None):
         b = self.bases
+        material = ((gs.Hp, gs.Hc, params.alpha1, params.alpha2, params.mu, params.fib_dir,
+                     params.fib_mod) if fused else None)
         ak.axi_elements(b.dN, b.Nq, self.Rq, b.dV, F, P, A, np.ascontiguousarray(p[self.tE]), k, dk,
-                        Jn, c_mass, s_darcy, with_tangent, self._Ke, self._Re)
+                        Jn, c_mass, s_darcy, with_tangent, self._Ke, self._Re, material=material,
+                        status=status)
 
     def face_matrices(self, u, velocity_scaled: float, current_area: bool) -> None:
         uf = np.ascontiguousarray(u[self.fquads])

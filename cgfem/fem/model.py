@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cgfem.fem import kernels as fk
+from cgfem.fem import sparsity
 from cgfem.mesh import SpecimenMesh
 
 NDOF_NODE = 4
@@ -249,7 +250,7 @@ class DiscreteModel:
         gidx[free] = np.arange(free.size)
         nfree = free.size
         # sorted unique (row, column) pairs of the element blocks and every entry's position
-        indptr, indices, pos_e, pos_f = fk.csr_pattern(
+        indptr, indices, pos_e, pos_f = sparsity.csr_pattern(
             self.tE.astype(np.int64), self.fquads.astype(np.int64), self.edofs.astype(np.int64),
             self.fdofs.astype(np.int64), gidx, self.nnodes, NDOF_NODE, nfree)
         dm = DofMap(name, constrained, free, indptr, indices, pos_e, pos_f,

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from cgfem.constitutive.kernels import element_setup, pk1_point
+from cgfem.constitutive.kernels import element_setup, pk1_point, pk1_workspace
 from cgfem.constitutive.permeability import permeability_scalar
 
 
@@ -36,15 +36,8 @@ def _column_material(lam, Hp, Hc, phi, alpha1, alpha2, mu, fib_dir, fib_mod, law
                      Pzz, dP, k, dk):
     """P_zz, dP_zz/dF_zz, k, dk/dJ of F = diag(1, 1, lam_e) per layer (the FE point functions,
     serial: a column has a few dozen layers). Returns False on inversion or pore collapse."""
-    nf = fib_dir.shape[0]
-    G = np.empty((3, 3))
-    b = np.empty((nf, 3))
-    kb = np.empty(nf)
+    G, b, kb, Fi, S, P, A = pk1_workspace(fib_dir.shape[0])
     F = np.zeros((3, 3))
-    P = np.empty((3, 3))
-    A = np.empty((3, 3, 3, 3))
-    Fi = np.empty((3, 3))
-    S = np.empty((3, 3))
     F[0, 0] = 1.0
     F[1, 1] = 1.0
     for e in range(lam.shape[0]):
