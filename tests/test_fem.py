@@ -173,7 +173,7 @@ def test_element_kernels_equal_the_weak_form(kind, steady, fused):
     """Element residuals and tangents of both discretisations, with the solid stress read from the
     constitutive kernels or evaluated inside (fused), equal the weak form evaluated literally with
     dense virtual gradients and complex-step derivatives, block by block to 1e-12 of the block;
-    the residual-only call gives the same residual."""
+    the residual-only call gives the same residual and leaves the tangent array alone."""
     sp, gs, F, P, A, p, k, dk, Jn, c_mass, s = _element_case(kind, steady)
     m = sp.model
     status = np.zeros(Jn.shape, dtype=np.int8)
@@ -195,8 +195,7 @@ def test_element_kernels_equal_the_weak_form(kind, steady, fused):
             err = np.abs(Ke[blk] - Ke_ref[blk]).max() / scale
             assert err < 1e-12, (rows.size, cols.size, err)
     assert np.array_equal(out[False][1], Re)
-    if fused and kind == "quarter_disk":
-        assert np.isnan(out[False][0]).all()       # residual only: the tangent is not touched
+    assert np.isnan(out[False][0]).all()           # residual only: the tangent is not touched
 
 
 @pytest.mark.parametrize("kind", ["quarter_disk", "axisymmetric"])

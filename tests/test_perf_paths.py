@@ -3,7 +3,7 @@
 * `fem.kernels.biphasic_fused` (solid tangent per point, symmetric solid block) equals
   `constitutive.kernels.solid_pk1_tangent` + `fem.kernels.biphasic_elements` (1e-12 relative);
 * the lazy tangent of `Assembler.assemble` equals the eager one;
-* `fem.kernels.csr_pattern` equals the sorted-unique pattern of the element blocks, entry by entry;
+* `fem.sparsity.csr_pattern` equals the sorted-unique pattern of the element blocks, entry by entry;
 * the confined-column predictor (`cgfem/protocol/predictor.py`) solves the 3D discrete equations of the
   laterally uniform specimen to round-off, and the steady state, precompression and transient steps
   reached from it equal tight reference solves (full Newton to 1e-12, continuation);

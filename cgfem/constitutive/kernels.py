@@ -215,24 +215,40 @@ def pk1_point(F, pgc, alpha2, mu_c, G, b, kb, P, A, want_A, Finv, S):
                     for l in range(3):
                         A[i, j, k, l] = c1 * fji * Finv[l, k] + c2 * fjk * Finv[l, i]
     for a in range(b.shape[0]):
-        u, I4 = fibre_image(F, b, a)
-        d = I4 - 1.0
+        b0, b1, b2 = b[a, 0], b[a, 1], b[a, 2]
+        u0 = F[0, 0] * b0 + F[0, 1] * b1 + F[0, 2] * b2
+        u1 = F[1, 0] * b0 + F[1, 1] * b1 + F[1, 2] * b2
+        u2 = F[2, 0] * b0 + F[2, 1] * b1 + F[2, 2] * b2
+        d = u0 * u0 + u1 * u1 + u2 * u2 - 1.0
         if d > 0.0:
             f = kb[a] * d * d
-            for i in range(3):
-                for j in range(3):
-                    P[i, j] += f * u[i] * b[a, j]
+            P[0, 0] += f * u0 * b0
+            P[0, 1] += f * u0 * b1
+            P[0, 2] += f * u0 * b2
+            P[1, 0] += f * u1 * b0
+            P[1, 1] += f * u1 * b1
+            P[1, 2] += f * u1 * b2
+            P[2, 0] += f * u2 * b0
+            P[2, 1] += f * u2 * b1
+            P[2, 2] += f * u2 * b2
             if want_A:
                 for i in range(3):
                     for j in range(3):
                         S[i, j] += f * b[a, i] * b[a, j]
                 g = 4.0 * kb[a] * d
                 for i in range(3):
+                    ui = u0 if i == 0 else (u1 if i == 1 else u2)
                     for j in range(3):
-                        w = g * u[i] * b[a, j]
-                        for k in range(3):
-                            for l in range(3):
-                                A[i, j, k, l] += w * u[k] * b[a, l]
+                        w = g * ui * b[a, j]
+                        A[i, j, 0, 0] += w * u0 * b0
+                        A[i, j, 0, 1] += w * u0 * b1
+                        A[i, j, 0, 2] += w * u0 * b2
+                        A[i, j, 1, 0] += w * u1 * b0
+                        A[i, j, 1, 1] += w * u1 * b1
+                        A[i, j, 1, 2] += w * u1 * b2
+                        A[i, j, 2, 0] += w * u2 * b0
+                        A[i, j, 2, 1] += w * u2 * b1
+                        A[i, j, 2, 2] += w * u2 * b2
     if want_A:
         # delta_ik [ mu G_LJ + sum_a k_a f_a b_aL b_aJ ] / det Hc   (S is symmetric)
         for i in range(3):
@@ -250,16 +266,22 @@ def pk1_workspace(nf):
             np.empty((3, 3)), np.empty((3, 3, 3, 3)))
 
 
+#: elements per parallel task (scratch arrays are allocated once per task)
+_CHUNK = 32
+
+
 @njit(cache=True, parallel=True)
 def _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, want_A, status):
     """P (and A if want_A) at every point into P[e, q], A[e, q]; status (nel, nqp)."""
     nel, nqp = F.shape[0], F.shape[1]
-    for e in prange(nel):
+    for ch in prange((nel + _CHUNK - 1) // _CHUNK):
         G, b, kb, Finv, S, _, Aw = pk1_workspace(fib_dir.shape[0])
-        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
-        for q in range(nqp):
-            Aq = A[e, q] if want_A else Aw
-            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], Aq, want_A, Finv, S)
+        for e in range(ch * _CHUNK, min(nel, (ch + 1) * _CHUNK)):
+            pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
+            for q in range(nqp):
+                Aq = A[e, q] if want_A else Aw
+                status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], Aq, want_A,
+                                         Finv, S)
 
 
 @njit(cache=True)

@@ -39,7 +39,7 @@ from numba import njit, prange
 # `make clean-numba` after changing them
 from cgfem.constitutive.kernels import element_setup, inv3, pk1_point, pk1_workspace
 
-#: elements per parallel task of `up_elements` (scratch arrays are allocated once per task)
+#: elements per parallel task of the element kernels (scratch arrays are allocated once per task)
 CHUNK = 32
 
 
@@ -51,20 +51,25 @@ def up_workspace(nen, nc):
             np.empty((nen, nc)), np.empty((nen, nen)), np.empty(nen), np.empty((nc, 3, 3)))
 
 
-@njit(cache=True, inline='always')
-def up_point(e, q, dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy, with_tangent,
-             Ke, Re, Fi, At, G, gx, gxa, fb, D, gg, Bt):
-    """Add the contribution of quadrature point q of element e to Re[e] and (with_tangent) Ke[e].
+@njit(cache=True, inline="always")
+def up_point(nen, comps, e, q, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy,
+             with_tangent, ke, re, Fi, At, G, gx, gxa, fb, D, gg, Bt):
+    """Add the contribution of quadrature point q of element e to its residual re and (with_tangent)
+    tangent ke (element dof order).
 
-    Gradient operator: dN (nel, nqp, nen, 3) Grad N_a, hoop (nel, nqp, nen) h_a or None, comps a
-    tuple of tensor components (its length nc is the number of displacement dofs per node). The
-    arrays of `up_elements` are passed whole and indexed here (no views per point); P (3, 3) and
-    A (3, 3, 3, 3) = dP/dF (read only if with_tangent) are those of this point. Scratch arrays
-    (`up_workspace`): Fi = F^-1, At = A - d(p J F^-T)/dF, G = Grad p, gx = F^-T G, gxa[a] = F^-T
-    Grad N_a, fb[a, c] = F^-T : B[a, c] (= dJ/du_ac / J), D[a, b] = gxa[a].gxa[b], gg[a] =
-    gxa[a].gx, Bt[c] = B[a, c] : At.
+    Gradient operator: nen nodes, comps a tuple of the tensor components moved by the nc
+    displacement dofs of a node, dN (nel, nqp, nen, 3) Grad N_a, hoop (nel, nqp, nen) h_a of the
+    first component, or None. Nq (nqp, nen), dV (nel, nqp), F (nel, nqp, 3, 3), pe (nel, nen),
+    k, dkdJ, Jn (nel, nqp) are indexed here (no views per point); P (3, 3) and A (3, 3, 3, 3) =
+    dP/dF (read only if with_tangent) are this point's. Scratch arrays (`up_workspace`): Fi = F^-1,
+    At = A - d(p J F^-T)/dF, G = Grad p, gx = F^-T G, gxa[a] = F^-T Grad N_a, fb[a, c] = F^-T :
+    B[a, c] (= dJ/du_ac / J), D[a, b] = gxa[a].gxa[b], gg[a] = gxa[a].gx, Bt[c] = B[a, c] : At.
+
+    Inlined (numba's inline='always') into the element kernel of `element_kernel`, whose constant
+    nen and comps then fix the loop trip counts: called per point instead, with some thirty array
+    arguments, it cost 20 % (with tangent) to 60 % (residual only) of the 3D kernel's time, and
+    with nen and comps known only at run time 10-15 %. hoop None compiles the hoop terms out.
     """
-    nen = dN.shape[2]
     nc = len(comps)
     ndn = nc + 1
     w = dV[e, q]
@@ -83,10 +88,6 @@ def up_point(e, q, dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_
         for i in range(3):
             gxa[a, i] = Fi[0, i] * dN[e, q, a, 0] + Fi[1, i] * dN[e, q, a, 1] + Fi[2, i] * dN[e, q, a, 2]
         gg[a] = gxa[a, 0] * gx[0] + gxa[a, 1] * gx[1] + gxa[a, 2] * gx[2]
-        for ci in range(nc):
-            fb[a, ci] = gxa[a, comps[ci]]
-        if hoop is not None:
-            fb[a, 0] += hoop[e, q, a] * Fi[1, 1]
     kq = k[e, q]
     pJ = p * J
     Jk = J * kq
@@ -95,11 +96,14 @@ def up_point(e, q, dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_
         for ci in range(nc):
             c = comps[ci]
             s = P[c, 0] * dN[e, q, a, 0] + P[c, 1] * dN[e, q, a, 1] + P[c, 2] * dN[e, q, a, 2]
+            f = gxa[a, c]
             if hoop is not None:
                 if ci == 0:
                     s += hoop[e, q, a] * P[1, 1]
-            Re[e, ndn * a + ci] += (s - pJ * fb[a, ci]) * w
-        Re[e, ndn * a + nc] += (-c_mass * (J - Jn[e, q]) * Nq[q, a] - s_darcy * Jk * gg[a]) * w
+                    f += hoop[e, q, a] * Fi[1, 1]
+            fb[a, ci] = f
+            re[ndn * a + ci] += (s - pJ * f) * w
+        re[ndn * a + nc] += (-c_mass * (J - Jn[e, q]) * Nq[q, a] - s_darcy * Jk * gg[a]) * w
     if not with_tangent:
         return
     # ---- effective solid tangent including the pressure term ----
@@ -136,14 +140,14 @@ def up_point(e, q, dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_
                         if di == 0:
                             t += hoop[e, q, b] * Bt[ci, 1, 1]
                     t *= w
-                    Ke[e, ndn * a + ci, ndn * b + di] += t
+                    ke[ndn * a + ci, ndn * b + di] += t
                     if b != a:
-                        Ke[e, ndn * b + di, ndn * a + ci] += t
+                        ke[ndn * b + di, ndn * a + ci] += t
         Fa1 = Fi[1, 0] * gxa[a, 0] + Fi[1, 1] * gxa[a, 1] + Fi[1, 2] * gxa[a, 2]
         for b in range(nen):
             for ci in range(nc):
-                Ke[e, ndn * a + ci, ndn * b + nc] += -J * fb[a, ci] * Nq[q, b] * w
-            Ke[e, ndn * a + nc, ndn * b + nc] += -s_darcy * Jk * D[a, b] * w
+                ke[ndn * a + ci, ndn * b + nc] += -J * fb[a, ci] * Nq[q, b] * w
+            ke[ndn * a + nc, ndn * b + nc] += -s_darcy * Jk * D[a, b] * w
             gb = gx[0] * gxa[b, 0] + gx[1] * gxa[b, 1] + gx[2] * gxa[b, 2]
             for di in range(nc):
                 d = comps[di]
@@ -153,52 +157,61 @@ def up_point(e, q, dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_
                     if di == 0:
                         t += hoop[e, q, b] * (gxa[a, 1] * Fx1 + gx[1] * Fa1)
                 ddarcy = kJ * fb[b, di] * gg[a] - Jk * t
-                Ke[e, ndn * a + nc, ndn * b + di] += (-c_mass * dmass * Nq[q, a] - s_darcy * ddarcy) * w
+                ke[ndn * a + nc, ndn * b + di] += (-c_mass * dmass * Nq[q, a] - s_darcy * ddarcy) * w
 
 
-@njit(cache=True, parallel=True)
-def up_elements(dN, hoop, comps, Nq, dV, F, P, A, fused, Hp, Hc, alpha1, alpha2, mu, fib_dir,
-                fib_mod, pe, k, dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re,
-                status):
-    """Element residuals Re (nel, nd) and, if with_tangent, tangents Ke (nel, nd, nd) of the u-p
-    mixture (nd = nen (nc + 1)); Ke is not touched otherwise.
+def element_kernel(nen, comps):
+    """The element loop of the weak form compiled for one gradient-operator structure: nen nodes
+    per element, displacement dofs along the tensor components `comps` (a tuple; a hoop term, if
+    the discretisation has one, belongs to comps[0]). numba freezes the closure variables nen and
+    comps as constants of the returned kernel (its on-disk cache is keyed by them too).
 
-    Gradient operator: dN (nel, nqp, nen, 3), hoop (nel, nqp, nen) or None, comps a tuple of nc
-    tensor components; the hoop term, when present, belongs to the first component (r).
-    Nq (nqp, nen), dV (nel, nqp) weights x detJ, F (nel, nqp, 3, 3), pe (nel, nen), k, dkdJ, Jn
-    (nel, nqp). Solid stress: read from P (nel, nqp, 3, 3), A (nel, nqp, 3, 3, 3, 3) (fused=False),
-    or (fused) evaluated point by point from the growth state Hp, Hc (nel, 3, 3) and the material
-    constants, writing status (nel, nqp) int8 as the constitutive kernels do (dP/dF then lives only
-    in a work array of the current point). Node rotations: Qrot (nel, nen, 3, 3) local -> global
-    frames of elements with rotated[e] (3 displacement components per node), rotated (0,) for none.
+    kernel(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k,
+    dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status) writes the element
+    residuals Re (nel, nd) and, if with_tangent, the tangents Ke (nel, nd, nd), nd = nen (nc + 1);
+    Ke is not touched otherwise. dN (nel, nqp, nen, 3), hoop (nel, nqp, nen) or None, Nq (nqp, nen),
+    dV (nel, nqp) weights x detJ, F (nel, nqp, 3, 3), pe (nel, nen), k, dkdJ, Jn (nel, nqp). Solid
+    stress: read from P (nel, nqp, 3, 3), A (nel, nqp, 3, 3, 3, 3) (fused=False), or (fused)
+    evaluated point by point from the growth state Hp, Hc (nel, 3, 3) and the material constants,
+    writing status (nel, nqp) int8 as the constitutive kernels do (dP/dF then lives only in a work
+    array of the current point). Node rotations: Qrot (nel, nen, 3, 3) local -> global frames of the
+    elements with rotated[e] (3 displacement components per node); rotated (0,) for none.
     """
-    nel, nqp, nen = dN.shape[0], dN.shape[1], dN.shape[2]
-    any_rotated = rotated.shape[0] > 0
-    nchunk = (nel + CHUNK - 1) // CHUNK
-    for ch in prange(nchunk):
-        Gm, bv, kb, Finv, S, Pw, Aw = pk1_workspace(fib_dir.shape[0])
-        Fi, At, G, gx, gxa, fb, D, gg, Bt = up_workspace(nen, len(comps))
-        for e in range(ch * CHUNK, min(nel, (ch + 1) * CHUNK)):
-            pgc, mu_c = 0.0, 0.0
-            if fused:
-                pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, Gm, bv, kb)
-            if with_tangent:
-                Ke[e, :, :] = 0.0
-            Re[e, :] = 0.0
-            for q in range(nqp):
+    nc = len(comps)
+
+    @njit(cache=True, parallel=True)
+    def up_elements(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod,
+                    pe, k, dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status):
+        nel, nqp = dN.shape[0], dN.shape[1]
+        any_rotated = rotated.shape[0] > 0
+        for ch in prange((nel + CHUNK - 1) // CHUNK):
+            Gm, bv, kb, Finv, S, Pw, Aw = pk1_workspace(fib_dir.shape[0])
+            Fi, At, G, gx, gxa, fb, D, gg, Bt = up_workspace(nen, nc)
+            for e in range(ch * CHUNK, min(nel, (ch + 1) * CHUNK)):
+                pgc, mu_c = 0.0, 0.0
                 if fused:
-                    status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, Gm, bv, kb, Pw, Aw,
-                                             with_tangent, Finv, S)
-                    up_point(e, q, dN, hoop, comps, Nq, dV, F, Pw, Aw, pe, k, dkdJ, Jn, c_mass,
-                             s_darcy, with_tangent, Ke, Re, Fi, At, G, gx, gxa, fb, D, gg, Bt)
-                else:
-                    up_point(e, q, dN, hoop, comps, Nq, dV, F, P[e, q], A[e, q], pe, k, dkdJ, Jn,
-                             c_mass, s_darcy, with_tangent, Ke, Re, Fi, At, G, gx, gxa, fb, D, gg, Bt)
-            if any_rotated and rotated[e]:
+                    pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, Gm,
+                                              bv, kb)
+                ke, re = Ke[e], Re[e]
                 if with_tangent:
-                    rotate_element(Ke[e], Re[e], Qrot[e])
-                else:
-                    rotate_vector(Re[e], Qrot[e])
+                    ke[:, :] = 0.0
+                re[:] = 0.0
+                for q in range(nqp):
+                    if fused:
+                        status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, Gm, bv, kb, Pw, Aw,
+                                                 with_tangent, Finv, S)
+                        Pq, Aq = Pw, Aw
+                    else:
+                        Pq, Aq = P[e, q], A[e, q]
+                    up_point(nen, comps, e, q, dN, hoop, Nq, dV, F, Pq, Aq, pe, k, dkdJ, Jn, c_mass,
+                             s_darcy, with_tangent, ke, re, Fi, At, G, gx, gxa, fb, D, gg, Bt)
+                if any_rotated and rotated[e]:
+                    if with_tangent:
+                        rotate_element(ke, re, Qrot[e])
+                    else:
+                        rotate_vector(re, Qrot[e])
+
+    return up_elements
 
 
 @njit(cache=True)
@@ -222,7 +235,7 @@ def inflow_faces(N2, dA, area, darea, velocity_scaled, current_area, Qrot, rotat
 
     N2 (nqp, nen) face shape values, dA (nf, nqp) reference weights, velocity_scaled = s v. Kf
     (nf, nd, nd), Rf (nf, nd) are pseudo-element blocks in the element dof order; Qrot, rotated as
-    in `up_elements`."""
+    in `element_kernel`."""
     nf, nqp = dA.shape[0], dA.shape[1]
     any_rotated = rotated.shape[0] > 0
     for f in prange(nf):
@@ -280,16 +293,16 @@ NO_ROTATION = (np.empty((0, 1, 3, 3)), np.empty(0, dtype=np.bool_))
 _NO_H = np.empty((0, 3, 3))
 
 
-def element_matrices(dN, hoop, comps, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy,
+def element_matrices(kernel, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy,
                      with_tangent, Ke, Re, *, material=None, status=None, rotation=NO_ROTATION):
-    """`up_elements` with the optional arguments filled: material = (Hp, Hc, alpha1, alpha2, mu,
-    fib_dir, fib_mod) selects the fused path (solid stress and tangent per point, status written;
-    P and A are not read), rotation = (Qrot, rotated) the node frames."""
+    """Call an `element_kernel` with the optional arguments filled: material = (Hp, Hc, alpha1,
+    alpha2, mu, fib_dir, fib_mod) selects the fused path (solid stress and tangent per point,
+    status written; P and A are not read), rotation = (Qrot, rotated) the node frames."""
     fused = material is not None
     if not fused:
         material = (_NO_H, _NO_H, 0.0, 0.0, 0.0, np.empty((0, 3)), np.empty(0))
         status = np.empty((0, 0), dtype=np.int8)
     Hp, Hc, a1, a2, mu, fib_dir, fib_mod = material
-    up_elements(dN, hoop, comps, Nq, dV, F, P, A, fused, Hp, Hc, float(a1), float(a2), float(mu),
-                fib_dir, fib_mod, pe, k, dkdJ, Jn, float(c_mass), float(s_darcy), rotation[0],
-                rotation[1], bool(with_tangent), Ke, Re, status)
+    kernel(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, float(a1), float(a2), float(mu), fib_dir, fib_mod,
+           pe, k, dkdJ, Jn, float(c_mass), float(s_darcy), rotation[0], rotation[1], bool(with_tangent),
+           Ke, Re, status)
