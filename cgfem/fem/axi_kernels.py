@@ -26,8 +26,9 @@ NEN = 4          # nodes per quadrilateral
 #: tensor components moved by the displacement dofs of a node: (r, z) of (r, theta, z); the hoop
 #: term belongs to the first
 COMPONENTS = (0, 2)
-#: the weak form's element loop for this operator (4 nodes, hoop term h_a = N_a / R)
-up_elements = wf.element_kernel(NEN, COMPONENTS)
+#: the weak form's element loops (stored, fused stress) for this operator: 4 nodes, hoop term
+#: h_a = N_a / R
+UP_ELEMENTS = wf.element_kernels(NEN, COMPONENTS)
 
 
 @njit(cache=True, parallel=True)
@@ -70,7 +71,7 @@ def axi_elements(dN, Nq, Rq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy, with
     the shared weak form with the meridian's gradient operator (Rq (nel,nqp) point radii). The
     solid stress from P, A (nel,nqp,...) of the constitutive kernels, or (material = (Hp, Hc,
     alpha1, alpha2, mu, fib_dir, fib_mod)) evaluated per point as `weakform.element_matrices`."""
-    wf.element_matrices(up_elements, dN, hoop_operator(Nq, Rq), Nq, dV, F, P, A, pe, k, dkdJ, Jn,
+    wf.element_matrices(UP_ELEMENTS, dN, hoop_operator(Nq, Rq), Nq, dV, F, P, A, pe, k, dkdJ, Jn,
                         c_mass, s_darcy, with_tangent, Ke, Re, material=material, status=status)
 
 

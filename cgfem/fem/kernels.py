@@ -17,8 +17,8 @@ from cgfem.fem import weakform as wf
 
 #: tensor components moved by the displacement dofs of a node: (x, y, z)
 COMPONENTS = (0, 1, 2)
-#: the weak form's element loop for this operator (8 nodes, no hoop term)
-up_elements = wf.element_kernel(8, COMPONENTS)
+#: the weak form's element loops (stored, fused stress) for this operator: 8 nodes, no hoop term
+UP_ELEMENTS = wf.element_kernels(8, COMPONENTS)
 
 
 _NO_P, _NO_A = np.empty((1, 1, 3, 3)), np.empty((1, 1, 3, 3, 3, 3))    # unread on the fused path
@@ -54,7 +54,7 @@ def biphasic_elements(dN, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy, Qro
     pe (nel,8) nodal pressure, k, dkdJ (nel,nqp) permeability mm^2/(MPa s) and its J-derivative,
     Jn (nel,nqp) J of the previous step, Qrot (nel,8,3,3) node rotations, rotated (nel,) bool.
     """
-    wf.element_matrices(up_elements, dN, None, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass,
+    wf.element_matrices(UP_ELEMENTS, dN, None, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass,
                         s_darcy, with_tangent, Ke, Re, rotation=(Qrot, rotated))
 
 
@@ -64,7 +64,7 @@ def biphasic_fused(dN, Nq, dV, F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, 
     only in a work array of the current point, never stored for all points); with_tangent=False
     computes the residual only (nothing written to Ke). status (nel, nqp) int8 as in the
     constitutive kernels."""
-    wf.element_matrices(up_elements, dN, None, Nq, dV, F, _NO_P, _NO_A, pe, k, dkdJ, Jn,
+    wf.element_matrices(UP_ELEMENTS, dN, None, Nq, dV, F, _NO_P, _NO_A, pe, k, dkdJ, Jn,
                         c_mass, s_darcy, with_tangent, Ke, Re, rotation=(Qrot, rotated),
                         material=(Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod), status=status)
 

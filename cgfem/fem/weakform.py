@@ -65,7 +65,7 @@ def up_point(nen, comps, e, q, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mas
     At = A - d(p J F^-T)/dF, G = Grad p, gx = F^-T G, gxa[a] = F^-T Grad N_a, fb[a, c] = F^-T :
     B[a, c] (= dJ/du_ac / J), D[a, b] = gxa[a].gxa[b], gg[a] = gxa[a].gx, Bt[c] = B[a, c] : At.
 
-    Inlined (numba's inline='always') into the element kernel of `element_kernel`, whose constant
+    Inlined (numba's inline='always') into the element kernels of `element_kernels`, whose constant
     nen and comps then fix the loop trip counts: called per point instead, with some thirty array
     arguments, it cost 20 % (with tangent) to 60 % (residual only) of the 3D kernel's time, and
     with nen and comps known only at run time 10-15 %. hoop None compiles the hoop terms out.
@@ -160,32 +160,38 @@ def up_point(nen, comps, e, q, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mas
                 ke[ndn * a + nc, ndn * b + di] += (-c_mass * dmass * Nq[q, a] - s_darcy * ddarcy) * w
 
 
-def element_kernel(nen, comps):
+def element_kernels(nen, comps):
     """The element loop of the weak form compiled for one gradient-operator structure: nen nodes
     per element, displacement dofs along the tensor components `comps` (a tuple; a hoop term, if
-    the discretisation has one, belongs to comps[0]). numba freezes the closure variables nen and
-    comps as constants of the returned kernel (its on-disk cache is keyed by them too).
+    the discretisation has one, belongs to comps[0]). Returns (stored, fused): the solid stress read
+    from P, A, or evaluated point by point. numba freezes the closure variables (nen, comps, the
+    stress path) as constants of each kernel (its on-disk cache is keyed by them too), so the point
+    loops have fixed trip counts and the stress path no branch.
 
-    kernel(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k,
-    dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status) writes the element
-    residuals Re (nel, nd) and, if with_tangent, the tangents Ke (nel, nd, nd), nd = nen (nc + 1);
-    Ke is not touched otherwise. dN (nel, nqp, nen, 3), hoop (nel, nqp, nen) or None, Nq (nqp, nen),
-    dV (nel, nqp) weights x detJ, F (nel, nqp, 3, 3), pe (nel, nen), k, dkdJ, Jn (nel, nqp). Solid
-    stress: read from P (nel, nqp, 3, 3), A (nel, nqp, 3, 3, 3, 3) (fused=False), or (fused)
-    evaluated point by point from the growth state Hp, Hc (nel, 3, 3) and the material constants,
-    writing status (nel, nqp) int8 as the constitutive kernels do (dP/dF then lives only in a work
-    array of the current point). Node rotations: Qrot (nel, nen, 3, 3) local -> global frames of the
+    kernel(dN, hoop, Nq, dV, F, P, A, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k, dkdJ,
+    Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status) writes the element residuals
+    Re (nel, nd) and, if with_tangent, the tangents Ke (nel, nd, nd), nd = nen (nc + 1); Ke is not
+    touched otherwise. dN (nel, nqp, nen, 3), hoop (nel, nqp, nen) or None, Nq (nqp, nen), dV
+    (nel, nqp) weights x detJ, F (nel, nqp, 3, 3), pe (nel, nen), k, dkdJ, Jn (nel, nqp). Solid
+    stress: stored, from P (nel, nqp, 3, 3) and A (nel, nqp, 3, 3, 3, 3) of the constitutive
+    kernels; fused, from the growth state Hp, Hc (nel, 3, 3) and the material constants, writing
+    status (nel, nqp) int8 as the constitutive kernels do (dP/dF then lives only in a work array of
+    the current point). Node rotations: Qrot (nel, nen, 3, 3) local -> global frames of the
     elements with rotated[e] (3 displacement components per node); rotated (0,) for none.
     """
+    return _element_kernel(nen, comps, False), _element_kernel(nen, comps, True)
+
+
+def _element_kernel(nen, comps, fused):
     nc = len(comps)
 
     @njit(cache=True, parallel=True)
-    def up_elements(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod,
-                    pe, k, dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status):
+    def up_elements(dN, hoop, Nq, dV, F, P, A, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k,
+                    dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status):
         nel, nqp = dN.shape[0], dN.shape[1]
         any_rotated = rotated.shape[0] > 0
         for ch in prange((nel + CHUNK - 1) // CHUNK):
-            Gm, bv, kb, Finv, S, Pw, Aw = pk1_workspace(fib_dir.shape[0])
+            Gm, bv, kb, _, S, Pw, Aw = pk1_workspace(fib_dir.shape[0])
             Fi, At, G, gx, gxa, fb, D, gg, Bt = up_workspace(nen, nc)
             for e in range(ch * CHUNK, min(nel, (ch + 1) * CHUNK)):
                 pgc, mu_c = 0.0, 0.0
@@ -199,7 +205,7 @@ def element_kernel(nen, comps):
                 for q in range(nqp):
                     if fused:
                         status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, Gm, bv, kb, Pw, Aw,
-                                                 with_tangent, Finv, S)
+                                                 with_tangent, Fi, S)
                         Pq, Aq = Pw, Aw
                     else:
                         Pq, Aq = P[e, q], A[e, q]
@@ -235,7 +241,7 @@ def inflow_faces(N2, dA, area, darea, velocity_scaled, current_area, Qrot, rotat
 
     N2 (nqp, nen) face shape values, dA (nf, nqp) reference weights, velocity_scaled = s v. Kf
     (nf, nd, nd), Rf (nf, nd) are pseudo-element blocks in the element dof order; Qrot, rotated as
-    in `element_kernel`."""
+    in `element_kernels`."""
     nf, nqp = dA.shape[0], dA.shape[1]
     any_rotated = rotated.shape[0] > 0
     for f in prange(nf):
@@ -293,16 +299,16 @@ NO_ROTATION = (np.empty((0, 1, 3, 3)), np.empty(0, dtype=np.bool_))
 _NO_H = np.empty((0, 3, 3))
 
 
-def element_matrices(kernel, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy,
+def element_matrices(kernels, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy,
                      with_tangent, Ke, Re, *, material=None, status=None, rotation=NO_ROTATION):
-    """Call an `element_kernel` with the optional arguments filled: material = (Hp, Hc, alpha1,
-    alpha2, mu, fib_dir, fib_mod) selects the fused path (solid stress and tangent per point,
-    status written; P and A are not read), rotation = (Qrot, rotated) the node frames."""
+    """Call the stored or fused kernel of an `element_kernels` pair with the optional arguments
+    filled: material = (Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod) selects the fused path
+    (status written; P and A are not read), rotation = (Qrot, rotated) the node frames."""
     fused = material is not None
     if not fused:
         material = (_NO_H, _NO_H, 0.0, 0.0, 0.0, np.empty((0, 3)), np.empty(0))
         status = np.empty((0, 0), dtype=np.int8)
     Hp, Hc, a1, a2, mu, fib_dir, fib_mod = material
-    kernel(dN, hoop, Nq, dV, F, P, A, fused, Hp, Hc, float(a1), float(a2), float(mu), fib_dir, fib_mod,
-           pe, k, dkdJ, Jn, float(c_mass), float(s_darcy), rotation[0], rotation[1], bool(with_tangent),
-           Ke, Re, status)
+    kernels[fused](dN, hoop, Nq, dV, F, P, A, Hp, Hc, float(a1), float(a2), float(mu), fib_dir, fib_mod,
+                   pe, k, dkdJ, Jn, float(c_mass), float(s_darcy), rotation[0], rotation[1],
+                   bool(with_tangent), Ke, Re, status)
