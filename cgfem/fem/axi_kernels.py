@@ -27,8 +27,8 @@ NEN = 4          # nodes per quadrilateral
 #: term belongs to the first
 COMPONENTS = (0, 2)
 #: the weak form's element loops (stored, fused stress) for this operator: 4 nodes, hoop term
-#: h_a = N_a / R
-UP_ELEMENTS = wf.element_kernels(NEN, COMPONENTS)
+#: h_a = N_a / R; serial: a meridian mesh has a few hundred elements
+UP_ELEMENTS = wf.element_kernels(NEN, COMPONENTS, parallel=False)
 
 
 @njit(cache=True, parallel=True)
@@ -75,14 +75,14 @@ def axi_elements(dN, Nq, Rq, dV, F, P, A, pe, k, dkdJ, Jn, c_mass, s_darcy, with
                         c_mass, s_darcy, with_tangent, Ke, Re, material=material, status=status)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def meridian_area_ratio(dNR, N2, Rf, ue, area, darea):
     """Current/reference area ratio a = (1 + u_r/R)(1 + u_r,R) of the supply-face edges (Z = H) at
     each point, area (nf, nqp), and da/du_bc into darea (nf, nqp, 2, 2) (c = r; z gives 0).
     dNR (nf,nqp,2) d/dR of the edge shape functions, N2 (nqp,2), Rf (nf,nqp) radii, ue (nf,2,3)
     nodal (u_r, u_theta, u_z)."""
     nf, nqp = dNR.shape[0], dNR.shape[1]
-    for f in prange(nf):
+    for f in range(nf):
         for q in range(nqp):
             ur = 0.0
             urR = 0.0

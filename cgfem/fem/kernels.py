@@ -69,13 +69,13 @@ def biphasic_fused(dN, Nq, dV, F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, 
                         material=(Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod), status=status)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def planar_area_ratio(dN2, ue, area, darea):
     """Current/reference area ratio a = det(I_2 + grad_s u) of planar z-faces at each face point,
     area (nf, nqp), and da/du_bc into darea (nf, nqp, 4, 3) (components x, y; z gives 0).
     dN2 (nf,nqp,4,2) in-plane reference gradients, ue (nf,4,3)."""
     nf, nqp = dN2.shape[0], dN2.shape[1]
-    for f in prange(nf):
+    for f in range(nf):
         g = np.empty((2, 2))                 # in-plane displacement gradient du_i/dX_j
         for q in range(nqp):
             for i in range(2):

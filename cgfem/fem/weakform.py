@@ -160,13 +160,14 @@ def up_point(nen, comps, e, q, dN, hoop, Nq, dV, F, P, A, pe, k, dkdJ, Jn, c_mas
                 ke[ndn * a + nc, ndn * b + di] += (-c_mass * dmass * Nq[q, a] - s_darcy * ddarcy) * w
 
 
-def element_kernels(nen, comps):
+def element_kernels(nen, comps, parallel=True):
     """The element loop of the weak form compiled for one gradient-operator structure: nen nodes
     per element, displacement dofs along the tensor components `comps` (a tuple; a hoop term, if
     the discretisation has one, belongs to comps[0]). Returns (stored, fused): the solid stress read
     from P, A, or evaluated point by point. numba freezes the closure variables (nen, comps, the
     stress path) as constants of each kernel (its on-disk cache is keyed by them too), so the point
-    loops have fixed trip counts and the stress path no branch.
+    loops have fixed trip counts and the stress path no branch. parallel=False: one thread (small
+    meshes, where waking threads costs more than the arithmetic).
 
     kernel(dN, hoop, Nq, dV, F, P, A, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k, dkdJ,
     Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status) writes the element residuals
@@ -179,13 +180,13 @@ def element_kernels(nen, comps):
     the current point). Node rotations: Qrot (nel, nen, 3, 3) local -> global frames of the
     elements with rotated[e] (3 displacement components per node); rotated (0,) for none.
     """
-    return _element_kernel(nen, comps, False), _element_kernel(nen, comps, True)
+    return _element_kernel(nen, comps, False, parallel), _element_kernel(nen, comps, True, parallel)
 
 
-def _element_kernel(nen, comps, fused):
+def _element_kernel(nen, comps, fused, parallel):
     nc = len(comps)
 
-    @njit(cache=True, parallel=True)
+    @njit(cache=True, parallel=parallel)
     def up_elements(dN, hoop, Nq, dV, F, P, A, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, pe, k,
                     dkdJ, Jn, c_mass, s_darcy, Qrot, rotated, with_tangent, Ke, Re, status):
         nel, nqp = dN.shape[0], dN.shape[1]
@@ -234,17 +235,18 @@ def inflow_point(N, area, darea, w, current_area, kf, rf):
                     kf[ndn * a + nc, ndn * b + c] += N[a] * darea[b, c] * w
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def inflow_faces(N2, dA, area, darea, velocity_scaled, current_area, Qrot, rotated, Kf, Rf):
     """Prescribed inflow on the supply face, per current (area ratio a = area (nf, nqp), da/du =
     darea (nf, nqp, nen, nc), from the discretisation) or reference area (a = 1).
 
     N2 (nqp, nen) face shape values, dA (nf, nqp) reference weights, velocity_scaled = s v. Kf
     (nf, nd, nd), Rf (nf, nd) are pseudo-element blocks in the element dof order; Qrot, rotated as
-    in `element_kernels`."""
+    in `element_kernels`. Serial, as the area kernels of the discretisations: a supply face has a
+    few hundred facets, too little work to pay for waking threads."""
     nf, nqp = dA.shape[0], dA.shape[1]
     any_rotated = rotated.shape[0] > 0
-    for f in prange(nf):
+    for f in range(nf):
         Kf[f, :, :] = 0.0
         Rf[f, :] = 0.0
         for q in range(nqp):
