@@ -1,4 +1,4 @@
-"""Figures 7-12 from synthetic tables and a tiny synthetic released-specimen VTU (cgfem.io.plots, cgfem plot)."""
+"""Figures 7-12 from synthetic tables and a tiny synthetic released-specimen VTU (cgfem.figures, cgfem plot)."""
 
 import struct
 import subprocess
@@ -13,7 +13,8 @@ import yaml
 from click.testing import CliRunner
 
 from cgfem.errors import InputError
-from cgfem.io import plots
+from cgfem import figures as plots
+from cgfem.figures import sections
 from cgfem_cli.plot_cmd import plot
 
 ALL = ["fig7_profiles", "fig7_pressure_drop", "fig8_cc", "fig10_biochem", "fig9_geometry", "fig11_pg", "fig12_col"]
@@ -189,14 +190,32 @@ def test_released_section_is_the_y0_plane():
     assert values.shape == (12,)
 
 
+def test_released_section_of_quads_equals_that_of_hexahedra():
+    """An axisymmetric released VTU (the meridian's quads in y = 0) and a quarter-disk one (hexahedra)
+    with the same section are read alike: the same faces (node ids, ordered around each face), values,
+    points and displacements."""
+    import meshio
+
+    hexes = released_mesh(nx=4, ny=2, nz=3)
+    faces, values, pts, u = plots.released_section(hexes, "phi_pg_norm")
+    perm = np.random.default_rng(3).permutation(len(faces))
+    quads = meshio.Mesh(hexes.points, [("quad", faces[perm][:, ::-1])], point_data=hexes.point_data,
+                        cell_data={"phi_pg_norm": [values[perm]]})
+    qf, qv, qp, qu = plots.released_section(quads, "phi_pg_norm")
+    np.testing.assert_array_equal(qf, faces[perm])
+    np.testing.assert_array_equal(qv, values[perm])
+    np.testing.assert_array_equal(qp, pts)
+    np.testing.assert_array_equal(qu, u)
+
+
 def test_nonuniform_scaling_keeps_a_uniform_stretch_true():
     """An affine (uniform) deformation has no non-uniform part: any scale draws the true deformed section."""
     rng = np.random.default_rng(0)
     X = np.column_stack([rng.uniform(0, 1.6, 50), np.zeros(50), rng.uniform(0, 0.29, 50)])
     u = np.column_stack([0.04 * X[:, 0], np.zeros(50), 0.1 * X[:, 2] + 0.01])
-    xy = plots._section_coordinates(X, u, 5.0, "nonuniform")
+    xy = sections._section_coordinates(X, u, 5.0, "nonuniform")
     assert xy == pytest.approx((X + u)[:, [0, 2]])
-    assert plots._section_coordinates(X, u, 5.0, "displacement") == pytest.approx((X + 5 * u)[:, [0, 2]])
+    assert sections._section_coordinates(X, u, 5.0, "displacement") == pytest.approx((X + 5 * u)[:, [0, 2]])
 
 
 # --------------------------------------------------------------------------- the run folder
@@ -251,7 +270,7 @@ def test_corrupt_table_is_an_input_error(tmp_path):
 
 
 def test_importing_does_not_load_matplotlib():
-    code = "import sys, cgfem.io.plots, cgfem_cli.plot_cmd; print('matplotlib' in sys.modules)"
+    code = "import sys, cgfem.figures, cgfem_cli.plot_cmd; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

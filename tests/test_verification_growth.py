@@ -19,7 +19,7 @@ reference material of tests/reference (nothing from `cgfem` enters it). A radial
   The FE must agree with it to solver tolerance; it separates FE bugs (tight) from the
   discretisation error (measured against `exact`, see docs/verification_growth.md).
 
-Day loop (README, "What a run does"): permeation steady state of days 0..N; after days 0..N-1 the trigger
+Day loop (docs/guide-run.md, "What a run does"): permeation steady state of days 0..N; after days 0..N-1 the trigger
 (at the row centroid) selects the Table 1 rates of each row, J_g^alpha *= 1 + c^alpha dt
 (Eq. 18), H^p = I / J_g^p^(1/3), H^c = F0c / J_g^c^(1/3), phi_s_ref = sum_alpha phi_alpha J_g^alpha
 (Others constant). The drained re-equilibration needs no separate 1D step: the 1D material is
@@ -42,7 +42,7 @@ from scipy.optimize import brentq
 from threadpoolctl import threadpool_limits
 
 from cgfem.errors import InputError
-from cgfem.growth.state import Densities
+from cgfem.growth.params import growth_params_from_config
 from cgfem.io.rundir import check_resume, write_resolved_config
 from cgfem.mesh import quarter_disk
 from cgfem.protocol.runner import checkpoint_path, load_checkpoint, run_experiment
@@ -163,8 +163,9 @@ def growth_loop_1d(cfg, scheme: str) -> list[Day1D]:
 
 # ============================================================================== FE helpers
 def read_table(path: Path) -> list[dict]:
+    """Rows as floats; empty fields (the growth-rate columns of the last day) are left out."""
     with open(path, newline="") as f:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        return [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
 
 
 @dataclass
@@ -328,7 +329,7 @@ def test_permeation_trigger_grows_every_element_identically(perm_run):
                                    * comp.col.true_density_mg_per_mm3 * (1 + cc / 100) ** d, rtol=1e-13)
         np.testing.assert_array_equal(sg.stimulated_days, d)
         # identical constituent maps in every element (the FE sees a homogeneous material)
-        gs = sg.mechanics(Densities.from_config(cfg))
+        gs = sg.mechanics(growth_params_from_config(cfg).rho)
         assert np.ptp(gs.Hp, axis=0).max() < 1e-14 and np.ptp(gs.Hc, axis=0).max() < 1e-14
     # sensible daily pressure drop: rises every day (deposited solid lowers the void ratio)
     dp = [r["pressure_drop_MPa"] for r in fe.daily]

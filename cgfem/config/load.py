@@ -12,7 +12,6 @@ YAML 1.2) and rejects duplicate keys.
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
 import json
 import re
@@ -21,8 +20,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
+from cgfem.config.keys import did_you_mean, section, set_value, unknown_key
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError, InputError
 
@@ -85,13 +85,32 @@ def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
     return load_config_dict(data, overrides)
 
 
+def read_yaml_mapping(path: str | Path, what: str, keys_hint: str) -> dict:
+    """The top-level mapping of a study or plan file (`what`: "study", "plan"); ConfigError with one
+    line naming the file otherwise (`keys_hint`: the keys the message lists, e.g. "name, base, ...")."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: expected a {what} file, got no such file") from None
+    except (IsADirectoryError, UnicodeDecodeError):
+        raise ConfigError(f"{path}: expected a UTF-8 YAML {what} file, got a folder or binary file") from None
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506  (a SafeLoader)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: {_yaml_problem(exc)}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of {what} keys ({keys_hint}), got {_show(data)}")
+    return data
+
+
 def load_config_dict(data: Mapping[str, Any], overrides: Iterable[str] = ()) -> Config:
     """Validate a plain mapping (as read from YAML) after applying ``KEY=VALUE`` overrides."""
     if not isinstance(data, Mapping):
         raise ConfigError(f"config: expected a mapping of config keys, got {_show(data)}")
     merged = copy.deepcopy(dict(data))
     for key, value in parse_overrides(overrides):
-        _set_dotted(merged, key, value)
+        set_value(merged, key, value)
     try:
         return Config.model_validate(merged)
     except ValidationError as exc:
@@ -107,7 +126,7 @@ def parse_overrides(overrides: Iterable[str]) -> list[tuple[str, Any]]:
         if not sep or not key:
             problems.append(f"--set {item}: expected KEY=VALUE (e.g. protocol.growth.days=6), got {item!r}")
             continue
-        unknown = _unknown_key(key)
+        unknown = unknown_key(key)
         if unknown:
             problems.append(f"{unknown}, got --set {item}")
             continue
@@ -131,46 +150,6 @@ def config_hash(cfg: Config) -> str:
     return hashlib.sha256(dump_config(cfg).encode("utf-8")).hexdigest()
 
 
-# --------------------------------------------------------------------------- overrides
-def _set_dotted(data: dict, key: str, value: Any) -> None:
-    *parents, leaf = key.split(".")
-    node = data
-    for part in parents:
-        if not isinstance(node.get(part), dict):
-            node[part] = {}
-        node = node[part]
-    if isinstance(value, dict) and isinstance(node.get(leaf), dict):
-        node[leaf] = _deep_merge(node[leaf], value)
-    else:
-        node[leaf] = value
-
-
-def _deep_merge(base: dict, extra: dict) -> dict:
-    out = dict(base)
-    for k, v in extra.items():
-        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
-def _unknown_key(key: str) -> str | None:
-    """None if `key` is a dotted path of the schema, else 'key: expected a config key (did you mean ...)'."""
-    model: type[BaseModel] | None = Config
-    for depth, part in enumerate(key.split(".")):
-        fields = model.model_fields if model is not None else {}
-        if part not in fields:
-            prefix = ".".join(key.split(".")[:depth])
-            candidates = [f"{prefix}.{name}" if prefix else name for name in fields]
-            return f"{key}: expected a config key{_did_you_mean(key, candidates)}"
-        annotation = fields[part].annotation
-        model = annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
-    return None
-
-
-def _did_you_mean(word: str, candidates: Iterable[str]) -> str:
-    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]}?)" if close else ""
-
-
 # --------------------------------------------------------------------------- pydantic -> one line
 _EXPECTED = {
     "float_type": "a number", "float_parsing": "a number", "finite_number": "a finite number",
@@ -191,7 +170,8 @@ def _messages(exc: ValidationError) -> list[str]:
         key = _dotted(err["loc"])
         if err["type"] == "cgfem_cross":
             for sub, msg in err["ctx"]["problems"]:
-                full = ".".join(p for p in (key, sub) if p) or "config"
+                # a sub key "[t]" names entry t of a list key
+                full = (key + sub if sub.startswith("[") else ".".join(p for p in (key, sub) if p)) or "config"
                 lines.append(f"{full}: {msg}")
         else:
             lines.append(f"{key or 'config'}: {_describe(err, key)}")
@@ -203,25 +183,15 @@ def _describe(err: dict, key: str) -> str:
     if kind == "cgfem":
         return err["msg"]
     if kind == "extra_forbidden":
-        parent_model = _model_at(key.rsplit(".", 1)[0] if "." in key else "")
+        parent, _, leaf = key.rpartition(".")
+        parent_model = section(parent)
         allowed = list(parent_model.model_fields) if parent_model else []
-        leaf = key.rsplit(".", 1)[-1]
-        return f"expected one of {', '.join(allowed)}{_did_you_mean(leaf, allowed)}, got an unknown key"
+        return f"expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, got an unknown key"
     if kind == "missing":
         return "expected a value (this key is required), got nothing"
     what = _EXPECTED.get(kind)
     what = what.format(**{k: _fmt(v) for k, v in ctx.items()}) if what else f"a valid value ({err['msg']})"
     return f"expected {what}, got {_show(err['input'])}"
-
-
-def _model_at(dotted: str) -> type[BaseModel] | None:
-    model: Any = Config
-    for part in filter(None, dotted.split(".")):
-        field = model.model_fields.get(part) if model else None
-        model = field.annotation if field is not None else None
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            return None
-    return model
 
 
 def _dotted(loc: tuple) -> str:

@@ -32,9 +32,11 @@ from pathlib import Path
 import numpy as np
 
 from cgfem.errors import InputError, NumericalError
+from cgfem.growth.params import growth_params_from_config
 from cgfem.growth.state import Densities, SpecimenGrowth
 from cgfem.post import measures as pm
-from cgfem.protocol.postgrowth_solves import _columns, _current, compress, unload  # noqa: F401
+from cgfem.protocol.material_day import apply_material_day
+from cgfem.protocol.postgrowth_solves import _current, compress, unload
 from cgfem.protocol.postgrowth_tables import (CC_COLUMNS, RELEASE_COLUMNS, SLICE_TAIL,  # noqa: F401
                                               ha_column, write_day_tables, write_released_vtu)
 
@@ -70,11 +72,11 @@ def _cc_point(sp, x, gs, dm, Vs, groups, n, planes, z_ref, h_ref, strain):
     ev = sp.assembler.assemble(x, dm, gs, steady=True, with_tangent=False)
     total_szz = model.axial_force(ev.R_full, "supply") / model.face_area("supply")
     cf = centroid_fields(sp, x, gs)
-    V = pm.element_volumes(model.deformation(x), model.bases.dV)
+    V = model.element_volumes(x)
     szz = pm.weighted_mean(cf.T[:, 2, 2], V, groups, n)
     szz[-1] = total_szz
     z = _current(sp, x)[:, 2]
-    eps = np.append(pm.slice_strains(z, z_ref, mesh.node_layer, planes), 1.0 - z[sup].mean() / h_ref)
+    eps = np.append(pm.slice_strains(z, z_ref, model.node_layer, planes), 1.0 - z[sup].mean() / h_ref)
     if strain == 0.0:
         eps[:] = 0.0
     e = pm.void_ratio(pm.with_total(pm.group_sum(V, groups, n)), pm.with_total(pm.group_sum(Vs, groups, n)))
@@ -86,10 +88,9 @@ def _cc_point(sp, x, gs, dm, Vs, groups, n, planes, z_ref, h_ref, strain):
 def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) -> PostgrowthResult:
     """Transfer, confined compression, release and slicing of one checkpoint state (no files)."""
     t_all = time.perf_counter()
-    rho = rho or Densities.from_config(cfg)
-    from cgfem.growth.laws import set_material_day
-
-    set_material_day(sp, cfg, state.day)      # collagen remodeling: the network of day d
+    gp = growth_params_from_config(cfg)
+    rho = rho or gp.rho
+    apply_material_day(sp, gp, state.day)      # collagen remodeling: the network of day d
     mesh, model, prm = sp.mesh, sp.model, sp.params
     sg: SpecimenGrowth = state.growth
     gs = sg.mechanics(rho)
@@ -141,16 +142,17 @@ def postgrowth_day(cfg, sp, state, rho: Densities | None = None, progress=None) 
     z = pos[:, 2]
     rim = mesh.nodes("outer")
     drain_rim = np.intersect1d(rim, mesh.nodes("drain"))
-    V = pm.element_volumes(model.deformation(x_r), model.bases.dV)
+    V = model.element_volumes(x_r)
     c = cfg.specimen.composition
-    sg0 = SpecimenGrowth.day0(cfg, sg.V0, sp.F0c)
+    sg0 = SpecimenGrowth.day0(gp, sg.V0, sp.F0c)
     wwi_e = pm.wet_weight(sg.V0, sg0.solid_volume(rho), sg0.m_gag + sg0.m_col + sg0.m_other, rho.water)
     comp = pm.slice_composition(groups, n, V=V, Vs=Vs, m_gag=sg.m_gag, m_col=sg.m_col,
                                 m_other=sg.m_other, wwi=wwi_e, rho_water=rho.water,
                                 rho_gag=rho.gag, rho_col=rho.col, scale=model.specimen_scale)
     release_row = {
         "day": day,
-        "height_mm": pm.mean_height(z, mesh.node_layer, mesh.n_thickness, model.column_weights()),
+        "height_mm": pm.mean_height(z, model.plane_nodes(0), model.plane_nodes(mesh.n_thickness),
+                                    model.column_weights()),
         "diameter_mm": pm.rim_diameter(pos, rim),
         "edge_lift_um": 1e3 * pm.edge_lift(z, drain_rim, model.axis_drain_node()),
         "ww_mg": float(comp["ww_mg"][-1]), "wwi_mg": float(comp["wwi_mg"][-1]),
@@ -209,13 +211,34 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
         progress = Progress(False, max(days) if days else 0)
     if sp is None:
         sp = build_specimen(cfg)
-    rho = Densities.from_config(cfg)
-    done = []
-    for d in days:
+
+    def state_of(d):
         path = checkpoint_path(run_dir, d)
         if not path.exists():
             raise InputError(f"{path}: no checkpoint for day {d}")
-        state = load_checkpoint(path, sp.model.nel, sp.model.ndof)
+        return load_checkpoint(path, sp.model.nel, sp.model.ndof)
+
+    def write(res):
+        write_day_tables(run_dir, res)
+        if cfg.output.vtu:
+            write_released_vtu(run_dir, sp, res)
+
+    return [day_summary(res) for res in postgrowth_days(cfg, sp, days, state_of, progress, [], write)]
+
+
+def day_summary(res: PostgrowthResult) -> dict:
+    """What `run_postgrowth_days` returns for one day."""
+    return {"day": res.day, "h_ref_mm": res.h_ref_mm, "release": res.release_row,
+            "slices": res.slice_rows, "cc": res.cc_rows, "timings": res.timings, "stats": res.stats}
+
+
+def postgrowth_days(cfg, sp, days, state_of, progress, results: list, write=None) -> list:
+    """The postgrowth experiments of `days` on the states `state_of(day)` gives; each finished day's
+    PostgrowthResult is appended to `results` (so the days before a failure stay there) and passed
+    to `write` (the run folder's tables and VTU; None: nothing written). Returns `results`."""
+    rho = growth_params_from_config(cfg).rho
+    for d in days:
+        state = state_of(d)
         try:
             res = postgrowth_day(cfg, sp, state, rho, progress)
         except NumericalError as exc:
@@ -224,10 +247,10 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
                 exc.args = (f"day {d}, postgrowth: {exc.args[0]}",)
             raise
         t0 = time.perf_counter()
-        write_day_tables(run_dir, res)
-        if cfg.output.vtu:
-            write_released_vtu(run_dir, sp, res)
+        if write is not None:
+            write(res)
         res.timings["io_s"] = time.perf_counter() - t0
+        results.append(res)
         r = res.release_row
         tot = {row["slice"]: row for row in res.slice_rows}["total"]
         ha = ", ".join(f"{tot[ha_column(e)]:.3f}" for e in cfg.postgrowth.cc_strains)
@@ -235,6 +258,4 @@ def run_postgrowth_days(cfg, run_dir, days, sp=None, progress=None) -> list[dict
                      f"k0 {tot['k0_m2_per_Pa_s']:.3e} m2/Pa s, M {tot['M']:.3f}; released "
                      f"h {r['height_mm']:.4f} mm, d {r['diameter_mm']:.4f} mm, edge lift "
                      f"{r['edge_lift_um']:.2f} um ({res.timings['total_s']:.1f} s)")
-        done.append({"day": d, "h_ref_mm": res.h_ref_mm, "release": r, "slices": res.slice_rows,
-                     "cc": res.cc_rows, "timings": res.timings, "stats": res.stats})
-    return done
+    return results

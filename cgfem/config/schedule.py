@@ -8,13 +8,29 @@ precompression goes to height(0); after the growth of day d the specimen is re-e
 height(d) and, if height(d + 1) differs, the platen is moved drained to height(d + 1), so that
 `checkpoints/day_{d+1}` is the state in which day d + 1's permeation starts. The day index alone
 decides both values, so a resumed run repeats an uninterrupted one.
+
+The growth rates `protocol.growth.rates_percent_per_day.<unstimulated|stimulated>.<pg|col>` are per
+increment: one number or a list of `protocol.growth.days` values, entry t for the increment from day t
+to t + 1 (the marker's ``per = "increment"``); :mod:`cgfem.growth.params` reads them.
 """
 
 from __future__ import annotations
 
-from cgfem.config.schema import per_day_value
+import copy
 
-__all__ = ["platen_height_mm", "velocity_um_per_s", "schedule_table"]
+from cgfem.config.keys import get, key_type, leaf_keys, per_day_marker, set_value
+
+__all__ = ["PER_DAY_KEYS", "per_day_value", "platen_height_mm", "resume_views", "schedule_table",
+           "velocity_um_per_s"]
+
+#: the keys that take a number or a list of per-day numbers (marked in the schema)
+PER_DAY_KEYS = tuple(k for k in leaf_keys() if key_type(k) == "per_day")
+
+
+def per_day_value(value: float | tuple[float, ...], day: int) -> float:
+    """The value of a per-day key on `day` (or of a per-increment key for increment `day`; a scalar
+    applies to every day)."""
+    return float(value[day]) if isinstance(value, tuple) else float(value)
 
 
 def velocity_um_per_s(cfg, day: int) -> float:
@@ -34,13 +50,12 @@ def schedule_table(cfg) -> list[tuple[int, float, float]]:
 
 
 def _expand(dump: dict, cfg, n_days: int) -> dict:
-    """`dump` (cfg.model_dump()) with the per-day keys as lists over days 0 .. n_days."""
-    out = {**dump, "protocol": {**dump["protocol"]}}
-    perm = {**out["protocol"]["permeation"]}
-    pre = {**out["protocol"]["precompression"]}
-    perm["velocity_um_per_s"] = [velocity_um_per_s(cfg, d) for d in range(n_days + 1)]
-    pre["height_mm"] = [platen_height_mm(cfg, d) for d in range(n_days + 1)]
-    out["protocol"]["permeation"], out["protocol"]["precompression"] = perm, pre
+    """`dump` (cfg.model_dump()) with the per-day keys as lists over days 0 .. n_days (the
+    per-increment keys over increments 0 .. n_days - 1)."""
+    out = copy.deepcopy(dump)
+    for key in PER_DAY_KEYS:
+        n = per_day_marker(key).values(n_days)
+        set_value(out, key, [per_day_value(get(cfg, key), d) for d in range(n)])
     return out
 
 
