@@ -65,6 +65,16 @@ def matmul3(a, b, out):
             out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
 
 
+@njit(cache=True, inline="always")
+def fibre_image(F, v, a):
+    """(u, |u|^2) with u = F v[a] (3-tuple): the image of fibre direction a and its squared
+    stretch I4 (inlined: called per fibre family and point)."""
+    u = (F[0, 0] * v[a, 0] + F[0, 1] * v[a, 1] + F[0, 2] * v[a, 2],
+         F[1, 0] * v[a, 0] + F[1, 1] * v[a, 1] + F[1, 2] * v[a, 2],
+         F[2, 0] * v[a, 0] + F[2, 1] * v[a, 1] + F[2, 2] * v[a, 2])
+    return u, u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+
+
 # ----------------------------------------------------------------------------- Cauchy stress
 
 
@@ -100,23 +110,13 @@ def col_cauchy_into(Fe, mu, fib_dir, fib_mod, out):
         for j in range(i, 3):
             bij = Fe[i, 0] * Fe[j, 0] + Fe[i, 1] * Fe[j, 1] + Fe[i, 2] * Fe[j, 2]
             out[i, j] = mu * (bij - (1.0 if i == j else 0.0))
-    u0 = 0.0
-    u1 = 0.0
-    u2 = 0.0
     for a in range(fib_dir.shape[0]):
-        d0, d1, d2 = fib_dir[a, 0], fib_dir[a, 1], fib_dir[a, 2]
-        u0 = Fe[0, 0] * d0 + Fe[0, 1] * d1 + Fe[0, 2] * d2
-        u1 = Fe[1, 0] * d0 + Fe[1, 1] * d1 + Fe[1, 2] * d2
-        u2 = Fe[2, 0] * d0 + Fe[2, 1] * d1 + Fe[2, 2] * d2
-        I4 = u0 * u0 + u1 * u1 + u2 * u2
+        u, I4 = fibre_image(Fe, fib_dir, a)
         if I4 > 1.0:
             f = fib_mod[a] * (I4 - 1.0) * (I4 - 1.0)
-            out[0, 0] += f * u0 * u0
-            out[0, 1] += f * u0 * u1
-            out[0, 2] += f * u0 * u2
-            out[1, 1] += f * u1 * u1
-            out[1, 2] += f * u1 * u2
-            out[2, 2] += f * u2 * u2
+            for i in range(3):
+                for j in range(i, 3):
+                    out[i, j] += f * u[i] * u[j]
     r = 1.0 / J
     for i in range(3):
         for j in range(i, 3):
@@ -258,38 +258,44 @@ def pk1_point(F, pgc, alpha2, mu_c, G, b, kb, P, A, want_A, Finv, S):
     return 0
 
 
+@njit(cache=True)
+def pk1_workspace(nf):
+    """Scratch arrays of `element_setup` and `pk1_point` for nf fibre families:
+    (G (3, 3), b (nf, 3), kb (nf,), Finv (3, 3), S (3, 3), P (3, 3), A (3, 3, 3, 3))."""
+    return (np.empty((3, 3)), np.empty((nf, 3)), np.empty(nf), np.empty((3, 3)), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty((3, 3, 3, 3)))
+
+
+#: elements per parallel task (scratch arrays are allocated once per task)
+_CHUNK = 32
+
+
 @njit(cache=True, parallel=True)
+def _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, want_A, status):
+    """P (and A if want_A) at every point into P[e, q], A[e, q]; status (nel, nqp)."""
+    nel, nqp = F.shape[0], F.shape[1]
+    for ch in prange((nel + _CHUNK - 1) // _CHUNK):
+        G, b, kb, Finv, S, _, Aw = pk1_workspace(fib_dir.shape[0])
+        for e in range(ch * _CHUNK, min(nel, (ch + 1) * _CHUNK)):
+            pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
+            for q in range(nqp):
+                Aq = A[e, q] if want_A else Aw
+                status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], Aq, want_A,
+                                         Finv, S)
+
+
+@njit(cache=True)
 def solid_pk1_tangent(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, status):
     """Solid-matrix PK1 stress P (nel, nqp, 3, 3) [MPa] relative to the FE reference and its exact
     tangent A[e, q, i, J, k, L] = dP_iJ/dF_kL (nel, nqp, 3, 3, 3, 3) [MPa]; status (nel, nqp) int8."""
-    nel, nqp = F.shape[0], F.shape[1]
-    nf = fib_dir.shape[0]
-    for e in prange(nel):
-        G = np.empty((3, 3))
-        b = np.empty((nf, 3))
-        kb = np.empty(nf)
-        Finv = np.empty((3, 3))
-        S = np.empty((3, 3))
-        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
-        for q in range(nqp):
-            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], A[e, q], True, Finv, S)
+    _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, A, True, status)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def solid_pk1(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, status):
     """Solid-matrix PK1 stress P (nel, nqp, 3, 3) [MPa] only (residual evaluation); status int8."""
-    nel, nqp = F.shape[0], F.shape[1]
-    nf = fib_dir.shape[0]
-    for e in prange(nel):
-        G = np.empty((3, 3))
-        b = np.empty((nf, 3))
-        kb = np.empty(nf)
-        Finv = np.empty((3, 3))
-        S = np.empty((3, 3))
-        A = np.empty((3, 3, 3, 3))  # unused (want_A = False)
-        pgc, mu_c = element_setup(Hp[e], Hc[e], alpha1, alpha2, mu, fib_dir, fib_mod, G, b, kb)
-        for q in range(nqp):
-            status[e, q] = pk1_point(F[e, q], pgc, alpha2, mu_c, G, b, kb, P[e, q], A, False, Finv, S)
+    _pk1_points(F, Hp, Hc, alpha1, alpha2, mu, fib_dir, fib_mod, P, np.empty((0, 0, 3, 3, 3, 3)),
+                False, status)
 
 
 # ----------------------------------------------------------------------------- stress-free Newton
@@ -370,14 +376,7 @@ def stress_free_newton(U0, Gp, Gc, pg_follows, alpha1, alpha2, mu, fib_dir, fib_
     the Cauchy stress [MPa]; converged when max |T| <= tol. Backtracking halves the step until
     max |T| decreases. Returns (U (3, 3), iterations, converged).
     """
-    nf = fib_dir.shape[0]
-    G = np.empty((3, 3))
-    b = np.empty((nf, 3))
-    kb = np.empty(nf)
-    Finv = np.empty((3, 3))
-    S = np.empty((3, 3))
-    P = np.empty((3, 3))
-    A = np.empty((3, 3, 3, 3))
+    G, b, kb, Finv, S, P, A = pk1_workspace(fib_dir.shape[0])
     Tm = np.empty((3, 3))
     r = np.empty(6)
     Jac = np.empty((6, 6))

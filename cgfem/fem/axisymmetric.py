@@ -149,10 +149,14 @@ class AxisymmetricModel(NodalModel):
         # F = [[F_rr, 0, F_rz], [0, F_tt, 0], [F_zr, 0, F_zz]] (torsion-free): det in closed form
         return F[..., 1, 1] * (F[..., 0, 0] * F[..., 2, 2] - F[..., 0, 2] * F[..., 2, 0])
 
-    def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, **_):
+    def element_matrices(self, F, P, A, p, k, dk, Jn, c_mass, s_darcy, with_tangent, *,
+                         fused=False, gs=None, params=None, status=None):
         b = self.bases
+        material = ((gs.Hp, gs.Hc, params.alpha1, params.alpha2, params.mu, params.fib_dir,
+                     params.fib_mod) if fused else None)
         ak.axi_elements(b.dN, b.Nq, self.Rq, b.dV, F, P, A, np.ascontiguousarray(p[self.tE]), k, dk,
-                        Jn, c_mass, s_darcy, with_tangent, self._Ke, self._Re)
+                        Jn, c_mass, s_darcy, with_tangent, self._Ke, self._Re, material=material,
+                        status=status)
 
     def face_matrices(self, u, velocity_scaled: float, current_area: bool) -> None:
         uf = np.ascontiguousarray(u[self.fquads])
