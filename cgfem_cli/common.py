@@ -14,7 +14,7 @@ from pathlib import Path
 import click
 
 __all__ = ["CONTEXT", "check_resources", "config_argument", "fail", "fast_option", "handle_errors",
-           "out_option", "print_version", "scheduler_option", "set_option",
+           "folder_option", "out_option", "print_version", "scheduler_option", "set_option",
            "workers_option"]
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -99,5 +99,12 @@ workers_option = click.option(
 scheduler_option = click.option(
     "--scheduler", default=None, metavar="ADDRESS",
     help="Submit to an existing Dask cluster (e.g. tcp://host:8786) instead of a local one.")
-out_option = click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-                          help="Output folder [default: results/<name>].")
+
+
+def folder_option(help_text: str, default=None, **kw):
+    """--out FOLDER with its command's help text (every command's output folder option)."""
+    return click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=default,
+                        help=help_text, **kw)
+
+
+out_option = folder_option("Output folder [default: results/<name>].")

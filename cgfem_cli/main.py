@@ -13,7 +13,7 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_option, handle_errors,
+from cgfem_cli.common import (CONTEXT, check_resources, config_argument, fast_option, folder_option, handle_errors,
                               out_option, print_version, set_option)
 from cgfem_cli.fit_cmd import fit
 from cgfem_cli.plan_cmd import plan
@@ -286,8 +286,7 @@ max_velocity = _design_command(
 
 
 @cli.command()
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("results/paper"),
-              show_default=True, help="Root folder of the paper runs.")
+@folder_option("Root folder of the paper runs.", default=Path("results/paper"), show_default=True)
 @click.option("--configs", "configs_dir", type=click.Path(file_okay=False, path_type=Path),
               default=Path("configs"), show_default=True, help="Folder with the paper_*.yaml configs.")
 @click.option("--quick", is_flag=True, help="The axisymmetric fast path at the paper's resolution "

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.common import handle_errors, scheduler_option, workers_option
+from cgfem_cli.common import folder_option, handle_errors, scheduler_option, workers_option
 
 
 def _short(key: str) -> str:
@@ -22,8 +22,7 @@ def _short(key: str) -> str:
 
 @click.command("plan")
 @click.argument("plan_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Plan folder [default: results/<name>]. Never overwritten.")
+@folder_option("Plan folder [default: results/<name>]. Never overwritten.")
 @workers_option
 @scheduler_option
 @handle_errors

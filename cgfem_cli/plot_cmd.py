@@ -11,11 +11,12 @@ from pathlib import Path
 
 import click
 
+from cgfem_cli.common import folder_option
+
 
 @click.command("plot")
 @click.argument("run_dir", type=click.Path(file_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for the PNG files [default: RUN_DIR/figures].")
+@folder_option("Folder for the PNG files [default: RUN_DIR/figures].")
 @click.option("--day", type=click.IntRange(min=0), default=None, metavar="N",
               help="Postgrowth day of Figs. 11-12 and the day compared with day 0 in Figs. 8-10 "
                    "[default: every postgrowth day; the last one for Figs. 11-12].")

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import click
 
-from cgfem_cli.common import fail, handle_errors, scheduler_option, workers_option
+from cgfem_cli.common import fail, folder_option, handle_errors, scheduler_option, workers_option
 
 
 @click.command("study")
 @click.argument("study_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Study folder [default: results/<name>]. Never overwritten; see --resume.")
+@folder_option("Study folder [default: results/<name>]. Never overwritten; see --resume.")
 @workers_option
 @scheduler_option
 @click.option("--resume", is_flag=True, help="Continue a study folder: finished cases are skipped.")
@@ -83,8 +82,7 @@ def study(study_file, out, workers, scheduler, resume, overrides, samples, dry_r
 @click.option("--measurement-sd", "meas", multiple=True, metavar="OUTCOME=SD",
               help="Measurement error SD of an outcome (glob pattern allowed) in its unit, or P% of the "
                    "group-a mean, e.g. release.edge_lift_um=5 or 'slices.*.gag_per_wwi=8%' (repeatable).")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for power.csv and the figures [default: STUDY_DIR].")
+@folder_option("Folder for power.csv and the figures [default: STUDY_DIR].")
 @click.option("--no-figures", is_flag=True, help="Write power.csv only.")
 @click.option("--pilot", type=click.Path(dir_okay=False, path_type=Path), default=None, metavar="PILOT.csv",
               help="A pilot experiment (specimen, day, measure, slice, value): the group SD of every outcome it "

@@ -104,6 +104,38 @@ def read_yaml_mapping(path: str | Path, what: str, keys_hint: str) -> dict:
     return data
 
 
+#: a study's or plan's name: it names its results folder
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,79}")
+
+
+def validate_spec(model, data: dict, what: str, fields: dict, dotted=None):
+    """Validate the mapping of a study or plan file (`what`: "study", "plan") against its pydantic
+    `model`; a ConfigError with one line per problem otherwise, naming the dotted key (`fields`:
+    the model of each section, "" the top level, for the allowed keys of an unknown one; `dotted`
+    renders a location, `_dotted` by default). The name must be a safe folder name."""
+    dotted = dotted or _dotted
+    try:
+        spec = model.model_validate(data)
+    except ValidationError as exc:
+        lines = []
+        for err in exc.errors():
+            key = dotted(tuple(p for p in err["loc"] if p != "[key]")).replace("set_", "set")
+            if err["type"] == "extra_forbidden":
+                parent = key.rsplit(".", 1)[0] if "." in key else ""
+                section_model = fields.get(parent.split("[")[0], fields[""])
+                allowed = [f.alias or n for n, f in section_model.model_fields.items()]
+                leaf = key.rsplit(".", 1)[-1]
+                lines.append(f"{key}: expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, "
+                             f"got an unknown key")
+            else:
+                lines.append(f"{key or what}: {_describe(err, key)}")
+        raise ConfigError(lines) from None
+    if not SAFE_NAME.fullmatch(spec.name):
+        raise ConfigError(f"name: expected a safe folder name (1-80 letters, digits, '.', '_' or '-'), "
+                          f"got {spec.name!r}")
+    return spec
+
+
 def load_config_dict(data: Mapping[str, Any], overrides: Iterable[str] = ()) -> Config:
     """Validate a plain mapping (as read from YAML) after applying ``KEY=VALUE`` overrides."""
     if not isinstance(data, Mapping):

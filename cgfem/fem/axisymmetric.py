@@ -103,16 +103,7 @@ class AxisymmetricModel(NodalModel):
         self.fquads = np.ascontiguousarray(np.stack([order[:-1], order[1:]], axis=1))   # edges
         self.fdofs = (NDOF_NODE * self.fquads[:, :, None] + ACTIVE[None, None, :]).reshape(-1, 6)
         self.fdNR, self.fN, self.fR, self.fdA = _edge_quadrature(r, self.fquads)
-        self._dofmaps = {}
-        nel, nqp = self.bases.dV.shape
-        self._F = np.empty((nel, nqp, 3, 3))
-        self._P = np.empty((nel, nqp, 3, 3))
-        self._A = np.empty((nel, nqp, 3, 3, 3, 3))
-        self._Ke = np.empty((nel, 12, 12))
-        self._Re = np.empty((nel, 12))
-        nf = self.fquads.shape[0]
-        self._Kf = np.empty((nf, 6, 6))
-        self._Rf = np.empty((nf, 6))
+        self._allocate_workspace(12, 6)
 
     # ---------------------------------------------------------------- constraints and scales
     def _geometric_constraints(self, mask: np.ndarray, rim_radial: bool) -> None:

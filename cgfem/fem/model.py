@@ -353,6 +353,21 @@ class NodalModel(DiscreteModel):
                              "and column, the nodes of a column at the same in-plane position "
                              "(mesh.node_layer, mesh.node_column)")
 
+    def _allocate_workspace(self, element_dofs: int, face_dofs: int) -> None:
+        """Per-point F, P, A and per-element / per-supply-face matrix and vector buffers, reused by
+        every assembly (`bases`, `fquads` set; `element_dofs`, `face_dofs`: dofs of one element
+        and one supply face in the element kernels); and the empty cache of constraint sets."""
+        self._dofmaps = {}
+        nel, nqp = self.bases.dV.shape
+        self._F = np.empty((nel, nqp, 3, 3))
+        self._P = np.empty((nel, nqp, 3, 3))
+        self._A = np.empty((nel, nqp, 3, 3, 3, 3))
+        self._Ke = np.empty((nel, element_dofs, element_dofs))
+        self._Re = np.empty((nel, element_dofs))
+        nf = self.fquads.shape[0]
+        self._Kf = np.empty((nf, face_dofs, face_dofs))
+        self._Rf = np.empty((nf, face_dofs))
+
     # ---------------------------------------------------------------- named boundary conditions
     def bc_spec(self, name: str) -> dict:
         if name not in BC_SETS:
@@ -528,16 +543,7 @@ class SpecimenModel(NodalModel):
         self.fdN, self.fN, self.fdA = _face_quadrature(mesh.p, self.fquads)
         self.Qf = np.ascontiguousarray(self.Qnode[self.fquads])
         self.rot_f = self.rot_node[self.fquads].any(axis=1)
-        self._dofmaps: dict[str, DofMap] = {}
-        nel, nqp = self.bases.dV.shape
-        self._F = np.empty((nel, nqp, 3, 3))
-        self._P = np.empty((nel, nqp, 3, 3))
-        self._A = np.empty((nel, nqp, 3, 3, 3, 3))
-        self._Ke = np.empty((nel, 32, 32))
-        self._Re = np.empty((nel, 32))
-        nf = self.fquads.shape[0]
-        self._Kf = np.empty((nf, 16, 16))
-        self._Rf = np.empty((nf, 16))
+        self._allocate_workspace(32, 16)
 
     # ---------------------------------------------------------------- constraints and scales
     def _geometric_constraints(self, mask: np.ndarray, rim_radial: bool) -> None:

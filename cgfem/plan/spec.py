@@ -28,15 +28,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
 from cgfem.config.keys import bounds, did_you_mean, get, set_value
-from cgfem.config.load import _describe, _show, load_config_dict, read_yaml_mapping
+from cgfem.config.load import _show, load_config_dict, read_yaml_mapping, validate_spec
 from cgfem.errors import ConfigError, InputError
 
 __all__ = ["MeasureSpec", "Plan", "PlanMeasure", "PlanSpec", "key_bounds", "load_plan", "load_plan_dict"]
 
-_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,79}")
 _PERCENT = re.compile(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*%\s*")
 
 
@@ -134,13 +133,7 @@ def load_plan(path: str | Path) -> Plan:
 def load_plan_dict(data: dict, root: Path | str = ".", path: Path | None = None) -> Plan:
     from cgfem.study.spec import _check_set
 
-    try:
-        spec = PlanSpec.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(_messages(exc)) from None
-    if not _SAFE_NAME.fullmatch(spec.name):
-        raise ConfigError(f"name: expected a safe folder name (1-80 letters, digits, '.', '_' or '-'), "
-                          f"got {spec.name!r}")
+    spec = validate_spec(PlanSpec, data, "plan", _FIELDS, _dotted)
     base_path = Path(root) / spec.base
     if not base_path.is_file():
         raise ConfigError(f"base: expected an existing run config (relative to the plan file), got "
@@ -347,22 +340,3 @@ def _dotted(loc: tuple) -> str:
         else:
             out += f".{part}" if out else str(part)
     return out
-
-
-def _messages(exc: ValidationError) -> list[str]:
-    lines = []
-    for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if p != "[key]")
-        key = _dotted(loc).replace("set_", "set")
-        if err["type"] == "extra_forbidden":
-            parent = key.rsplit(".", 1)[0] if "." in key else ""
-            model = _FIELDS.get(parent.split("[")[0], PlanSpec)
-            allowed = [f.alias or n for n, f in model.model_fields.items()]
-            leaf = key.rsplit(".", 1)[-1]
-            lines.append(f"{key}: expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, "
-                         f"got an unknown key")
-        elif err["type"] == "missing":
-            lines.append(f"{key}: expected a value (this key is required), got nothing")
-        else:
-            lines.append(f"{key or 'plan'}: {_describe(err, key)}")
-    return lines

@@ -148,7 +148,6 @@ def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt
     """`cgfem.protocol.permeation.permeate_transient` (same arguments, time stepping and result):
     each backward-Euler step on the column, where the reference accepts the column step as the
     model's solution without an iteration; a step the column does not solve is the model's."""
-    from cgfem.errors import NumericalError
     from cgfem.solver.newton import newton
 
     s = _uniform(sp, x, gs) if predictor else None
@@ -161,64 +160,44 @@ def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt
     t0 = time.perf_counter()
     dm = sp.model.bc("permeation")
     f0 = dm.stats["factorizations"]
-    opts = sp.step_opts
-    t, dt = 0.0, min(dt0, ramp_s)
-    lam_n = col.stretch(uz)
-    nsteps = nit = 0
-    p_old = float(p[-1])
-    t_end = ramp_s + hold_max_s
-    settled = False
-    xm = None                    # the model's state when a step was not the column's
-    while t < t_end:
-        if t < ramp_s:
-            dt = min(dt, ramp_s - t)
-        t_new = t + dt
-        v = velocity_mm_per_s * min(t_new / ramp_s, 1.0)
-        out = col.step_state(uz, p, v, dt, lam_n)
-        if out is not None and col.isotropic(col.layer_stress(out[0])[1]):
-            uz, p = out[0], out[1]
-            res = NewtonResult(True, 0)
-            nit += out[2]
-            xm = None
-        else:
-            xc = col.prolong(x, uz, p, lateral=0.0) if xm is None else xm
-            Jn = np.linalg.det(sp.model.deformation(xc))
-            ev = (lambda y, v=v, dt=dt, Jn=Jn: sp.assembler.assemble(
-                y, dm, gs, steady=False, velocity=v, Jn=Jn, dt=dt, current_area=current_area))
-            xn, res = newton(ev, xc, dm, sp.model, sp.scales(velocity_mm_per_s, dt),
-                             sp.newton_opts, allow_stale_start=True)
-            nit += res.iterations
-            if res.converged:
-                xm = xn
-                uz, p = col.restrict(xn)
-        if not res.converged:
-            dt *= opts.cutback
-            if dt < 1e-6 * ramp_s:
-                from cgfem.protocol.permeation import _explain
+    # the column state (uz, p) and its layer stretches; xm: the model's state when a step was
+    # not the column's
+    cur = {"uz": uz, "p": p, "lam": col.stretch(uz), "xm": None, "next": None}
 
-                raise NumericalError(f"transient permeation stopped at t = {t:.4g} s: "
-                                     + _explain(res, sp, "transient permeation"), step="permeation")
-            continue
-        t = t_new
-        nsteps += 1
-        lam_n = col.stretch(uz) if xm is None else col.layer_means(
+    def solve(fraction, dt):
+        v = velocity_mm_per_s * fraction
+        out = col.step_state(cur["uz"], cur["p"], v, dt, cur["lam"])
+        if out is not None and col.isotropic(col.layer_stress(out[0])[1]):
+            cur["next"] = (out[0], out[1], None)
+            return NewtonResult(True, 0), out[2]
+        xm = cur["xm"]
+        xc = col.prolong(x, cur["uz"], cur["p"], lateral=0.0) if xm is None else xm
+        Jn = np.linalg.det(sp.model.deformation(xc))
+        ev = (lambda y: sp.assembler.assemble(
+            y, dm, gs, steady=False, velocity=v, Jn=Jn, dt=dt, current_area=current_area))
+        xn, res = newton(ev, xc, dm, sp.model, sp.scales(velocity_mm_per_s, dt),
+                         sp.newton_opts, allow_stale_start=True)
+        if res.converged:
+            cur["next"] = (*col.restrict(xn), xn)
+        return res, res.iterations
+
+    def accept():
+        cur["uz"], cur["p"], xm = cur["next"]
+        cur["xm"] = xm
+        cur["lam"] = col.stretch(cur["uz"]) if xm is None else col.layer_means(
             np.linalg.det(sp.model.deformation(xm)))
-        p_new = float(p[-1]) if xm is None else _pm.supply_pressure(sp, xm)
-        change = abs(p_new - p_old) / max(abs(p_new), 1e-12)
-        p_old = p_new
-        if progress is not None:
-            progress(t, res)
-        if res.iterations <= opts.easy_iterations:
-            dt *= opts.grow
-        if t >= ramp_s and change < steady_rtol:
-            settled = True
-            break
-    stats = _pm.StepStats("permeation_transient", settled, nsteps, nit,
+
+    def pressure():
+        return float(cur["p"][-1]) if cur["xm"] is None else _pm.supply_pressure(sp, cur["xm"])
+
+    t, nsteps, nit = _pm.ramp_and_hold(sp, solve, accept, pressure, ramp_s, dt0=dt0,
+                                       steady_rtol=steady_rtol, hold_max_s=hold_max_s,
+                                       progress=progress)
+    stats = _pm.StepStats("permeation_transient", True, nsteps, nit,
                           dm.stats["factorizations"] - f0, time.perf_counter() - t0,
                           dict(time_s=t, route="column"))
-    if not settled:
-        raise NumericalError(f"no steady state within {hold_max_s:g} s of hold", step="permeation")
-    return (xm if xm is not None else col.prolong(x, uz, p, lateral=0.0)), stats
+    xm = cur["xm"]
+    return (xm if xm is not None else col.prolong(x, cur["uz"], cur["p"], lateral=0.0)), stats
 
 
 # ------------------------------------------------------------------------------ fields of a state

@@ -364,10 +364,53 @@ def supply_pressure(sp, x) -> float:
     return float(p[sp.mesh.nodes("supply")].mean())
 
 
+def ramp_and_hold(sp, solve, accept, pressure, ramp_s: float, *, dt0: float, steady_rtol: float,
+                  hold_max_s: float, progress=None):
+    """The adaptive backward-Euler time loop of a transient permeation: the inflow ramps over
+    ramp_s, then holds until the supply pressure changes by less than steady_rtol per step.
+
+    solve(fraction, dt) -> (res, iterations): one step to the inflow fraction `fraction` of the
+    target (res.converged, res.iterations as a NewtonResult); accept(): make the step's state the
+    current one; pressure(): the current supply pressure, MPa. A step that fails is cut back
+    (sp.step_opts.cutback) down to 1e-6 ramp_s, then NumericalError. Returns (t, steps, iterations).
+    """
+    opts = sp.step_opts
+    t, dt = 0.0, min(dt0, ramp_s)
+    nsteps = nit = 0
+    p_old = pressure()
+    while t < ramp_s + hold_max_s:
+        if t < ramp_s:
+            dt = min(dt, ramp_s - t)
+        t_new = t + dt
+        res, iterations = solve(min(t_new / ramp_s, 1.0), dt)
+        nit += iterations
+        if not res.converged:
+            dt *= opts.cutback
+            if dt < 1e-6 * ramp_s:
+                raise NumericalError(
+                    f"transient permeation stopped at t = {t:.4g} s: "
+                    + _explain(res, sp, "transient permeation"), step="permeation")
+            continue
+        accept()
+        t = t_new
+        nsteps += 1
+        p_new = pressure()
+        change = abs(p_new - p_old) / max(abs(p_new), 1e-12)
+        p_old = p_new
+        if progress is not None:
+            progress(t, res)
+        if res.iterations <= opts.easy_iterations:
+            dt *= opts.grow
+        if t >= ramp_s and change < steady_rtol:
+            return t, nsteps, nit
+    raise NumericalError(f"no steady state within {hold_max_s:g} s of hold", step="permeation")
+
+
 def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt0: float = 10.0,
                        steady_rtol: float = 1e-4, hold_max_s: float = 2e4, current_area=True,
                        progress=None, predictor: bool = True):
-    """Backward-Euler ramp of the inflow over ramp_s, then hold until the supply pressure settles.
+    """Backward-Euler ramp of the inflow over ramp_s, then hold until the supply pressure settles
+    (`ramp_and_hold`).
 
     `predictor`: each step's Newton starts from the backward-Euler step of the confined column
     (cgfem/protocol/predictor.py), which on a laterally uniform specimen is the 3D step to round-off."""
@@ -378,29 +421,22 @@ def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt
     asm = sp.assembler
     model = sp.model
     f0 = dm.stats["factorizations"]
-    t, dt = 0.0, min(dt0, ramp_s)
-    Jn = model.deformation(x)
-    Jn = np.linalg.det(Jn)
-    opts = sp.step_opts
-    nsteps = nit = 0
     column = None
     if predictor:
         from cgfem.protocol.predictor import make_column
 
         column = make_column(sp, gs)
     nopts_pred = _predicted(sp.newton_opts)
-    p_old = supply_pressure(sp, x)
-    t_end = ramp_s + hold_max_s
-    settled = False
-    while t < t_end:
-        if t < ramp_s:
-            dt = min(dt, ramp_s - t)
-        t_new = t + dt
-        v = velocity_mm_per_s * min(t_new / ramp_s, 1.0)
+    cur = {"x": x, "Jn": np.linalg.det(model.deformation(x)), "xn": None}
+
+    def solve(fraction, dt):
+        x, Jn = cur["x"], cur["Jn"]
+        v = velocity_mm_per_s * fraction
         scales = sp.scales(velocity_mm_per_s, dt)
         ev = lambda y: asm.assemble(y, dm, gs, steady=False, velocity=v, Jn=Jn, dt=dt,
                                     current_area=current_area)
         xp = None if column is None else column.step(x, v, dt, column.layer_means(Jn))
+        nit = 0
         if xp is not None:
             xn, res = newton(ev, xp, dm, model, scales, nopts_pred, allow_stale_start=True)
             if not res.converged:        # the column step was not a good start: the plain step
@@ -408,33 +444,20 @@ def permeate_transient(sp, x, gs, velocity_mm_per_s: float, ramp_s: float, *, dt
                 xn, res = newton(ev, x, dm, model, scales, sp.newton_opts, allow_stale_start=True)
         else:
             xn, res = newton(ev, x, dm, model, scales, sp.newton_opts, allow_stale_start=True)
-        nit += res.iterations
-        if not res.converged:
-            dt *= opts.cutback
-            if dt < 1e-6 * ramp_s:
-                raise NumericalError(
-                    f"transient permeation stopped at t = {t:.4g} s: "
-                    + _explain(res, sp, "transient permeation"), step="permeation")
-            continue
-        x, t = xn, t_new
-        nsteps += 1
-        Jn = np.linalg.det(model.deformation(x))
-        p_new = supply_pressure(sp, x)
-        change = abs(p_new - p_old) / max(abs(p_new), 1e-12)
-        p_old = p_new
-        if progress is not None:
-            progress(t, res)
-        if res.iterations <= opts.easy_iterations:
-            dt *= opts.grow
-        if t >= ramp_s and change < steady_rtol:
-            settled = True
-            break
-    stats = StepStats("permeation_transient", settled, nsteps, nit,
+        cur["xn"] = xn
+        return res, nit + res.iterations
+
+    def accept():
+        cur["x"] = cur["xn"]
+        cur["Jn"] = np.linalg.det(model.deformation(cur["x"]))
+
+    t, nsteps, nit = ramp_and_hold(sp, solve, accept, lambda: supply_pressure(sp, cur["x"]), ramp_s,
+                                   dt0=dt0, steady_rtol=steady_rtol, hold_max_s=hold_max_s,
+                                   progress=progress)
+    stats = StepStats("permeation_transient", True, nsteps, nit,
                       dm.stats["factorizations"] - f0, time.perf_counter() - t0,
                       dict(time_s=t))
-    if not settled:
-        raise NumericalError(f"no steady state within {hold_max_s:g} s of hold", step="permeation")
-    return x, stats
+    return cur["x"], stats
 
 
 def _explain(res: NewtonResult | None, sp, what: str) -> str:

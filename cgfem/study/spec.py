@@ -28,11 +28,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from cgfem.config.keys import Bounds, bounds, did_you_mean, get, key_type, schema_field, set_value, unknown_key
-from cgfem.config.load import (read_yaml_mapping, _describe, _dotted, _show, load_config, load_config_dict,
-                               parse_overrides)
+from cgfem.config.keys import Bounds, bounds, get, key_type, schema_field, set_value, unknown_key
+from cgfem.config.load import (read_yaml_mapping, _show, load_config, load_config_dict, parse_overrides,
+                               validate_spec)
 from cgfem.config.schema import Config
 from cgfem.errors import ConfigError
 from cgfem.study.sampling import Dist, grid_points, sample_values
@@ -164,11 +164,8 @@ def load_study(path: str | Path, overrides=(), samples: int | None = None) -> St
 
 
 def load_study_dict(data: dict, root: Path | str = ".", path: Path | None = None) -> Study:
-    try:
-        spec = StudySpec.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(_messages(exc)) from None
-    problems = _check_name(spec)
+    spec = validate_spec(StudySpec, data, "study", _STUDY_FIELDS)
+    problems = []
     base_path = (Path(root) / spec.base)
     if not base_path.is_file():
         problems.append(f"base: expected an existing run config (relative to the study file), got "
@@ -200,14 +197,6 @@ def load_study_dict(data: dict, root: Path | str = ".", path: Path | None = None
 
 
 # ------------------------------------------------------------------------------------------- checks
-def _check_name(spec: StudySpec) -> list[str]:
-    import re
-
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,79}", spec.name):
-        return [f"name: expected a safe folder name (1-80 letters, digits, '.', '_' or '-'), got {spec.name!r}"]
-    return []
-
-
 def _check_set(spec: StudySpec) -> list[str]:
     problems = []
     for key in spec.set_:
@@ -563,19 +552,3 @@ def _build_cases(study: Study) -> None:
 
 # ------------------------------------------------------------------------------------------- messages
 _STUDY_FIELDS = {"": StudySpec, "vary": VaryEntry, "power": PowerSpec, "correlation": CorrelationEntry}
-
-
-def _messages(exc: ValidationError) -> list[str]:
-    lines = []
-    for err in exc.errors():
-        key = _dotted(err["loc"]).replace("set_", "set")
-        if err["type"] == "extra_forbidden":
-            parent = key.rsplit(".", 1)[0] if "." in key else ""
-            model = _STUDY_FIELDS.get(parent.split("[")[0], StudySpec)
-            allowed = [f.alias or n for n, f in model.model_fields.items()]
-            leaf = key.rsplit(".", 1)[-1]
-            lines.append(f"{key}: expected one of {', '.join(allowed)}{did_you_mean(leaf, allowed)}, "
-                         f"got an unknown key")
-        else:
-            lines.append(f"{key or 'study'}: {_describe(err, key)}")
-    return lines
