@@ -1,6 +1,6 @@
 """Wall time of one study case, before and after, in one run: the shipped shear case by default.
 
-    .venv/bin/python benchmarks/case.py [--before DIR] [--study configs/study_power_shear.yaml]
+    .venv/bin/python benchmarks/case.py --before DIR [--study configs/study_power_shear.yaml]
                                         [--case 0] [--repeats 5]
 
 Each code version runs in its own subprocess of the same interpreter, one thread (NUMBA, OMP, MKL),
@@ -99,8 +99,8 @@ def run_version(where: Path, study: Path, case: int, repeats: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", type=Path, default=Path("/work/before"),
-                    help="a checkout (git worktree) of the code before")
+    ap.add_argument("--before", type=Path, required=True,
+                    help="a checkout of the code before, e.g. `git worktree add ../before <rev>`")
     ap.add_argument("--study", type=Path, default=Path("configs/study_power_shear.yaml"))
     ap.add_argument("--case", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=5)
