@@ -38,7 +38,6 @@ from pathlib import Path
 import numba
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 from threadpoolctl import threadpool_limits
 
 from cgfem.errors import InputError
@@ -47,6 +46,7 @@ from cgfem.io.rundir import check_resume, write_resolved_config
 from cgfem.mesh import quarter_disk
 from cgfem.protocol.runner import checkpoint_path, load_checkpoint, run_experiment
 from reference import oned
+from reference.dayloop import Day1D, schedule_loop_1d
 from reference.material_1d import Material1D
 from support import small_config
 
@@ -54,57 +54,6 @@ SHEAR = {"pg": 3.35, "col": 0.59}     # Table 1 stimulated rates of the shear tr
 
 
 # ======================================================================= the independent 1D loop
-def solve_discrete(v, rows, h, H0):
-    """The 1D equations of the linear FE (module docstring) for rows (drain first).
-
-    Returns dict(C, dp, lam, p_mid, z_mid, tresca, supply_stress). C is found by a downward scan
-    from C_hi = max_i T_zz,i(h/H0) (there every lam_e >= h/H0, height >= h) to the first sign
-    change of height - h: that is the largest root, the physical branch (at much lower C the
-    drain element can absorb any pressure and a spurious second root exists)."""
-    rows = oned.make_rows(rows)
-    dZ = H0 / len(rows)
-
-    def march(C):
-        p, lam, pm = 0.0, [], []
-        for r in rows:
-            # T_zz(lam) - C - p - v lam dZ / (2 k(lam)) is increasing in lam (lam/k(lam) decreases)
-            f = lambda x: r.Tzz(x) - C - p - 0.5 * v * x * dZ / r.k(x)   # noqa: E731
-            x = brentq(f, r.lam_min * (1 + 1e-12), 5.0, xtol=1e-15, rtol=1e-15)
-            dp = v * x * dZ / r.k(x)
-            lam.append(x)
-            pm.append(p + 0.5 * dp)
-            p += dp
-        return np.array(lam), p, np.array(pm)
-
-    G = lambda C: march(C)[0].sum() * dZ - h                                # noqa: E731
-    hi = max(r.Tzz(h / H0) for r in rows)
-    lo = hi - 0.01
-    while G(lo) > 0.0:
-        hi, lo = lo, lo - 0.01
-    C = brentq(G, lo, hi, xtol=1e-15, rtol=1e-15)
-    lam, dp, pm = march(C)
-    zb = np.concatenate([[0.0], np.cumsum(lam * dZ)])
-    tres = np.array([abs(r.Trr(x) - r.Tzz(x)) for r, x in zip(rows, lam)])
-    return dict(C=C, dp=dp, lam=lam, p_mid=pm, z_mid=0.5 * (zb[:-1] + zb[1:]), tresca=tres,
-                supply_stress=C + dp)
-
-
-@dataclass
-class Day1D:
-    day: int
-    dp: float                 # pressure drop, MPa
-    supply_stress: float      # solid T_zz at the supply face, MPa
-    tresca: np.ndarray        # (n,) row-centroid |T_rr - T_zz|, MPa
-    stim: np.ndarray          # (n,) bool
-    lam: np.ndarray           # (n,) row-centroid stretch
-    z: np.ndarray             # (n,) row-centroid height, mm
-    p: np.ndarray             # (n,) row-centroid pressure, MPa
-    Jp: np.ndarray            # (n,) cumulative growth ratios after `day` increments
-    Jc: np.ndarray
-    phis: np.ndarray          # (n,) solid volume per reference volume
-    rows: list
-
-
 def material_1d(cfg) -> Material1D:
     """The reference material with the configured constants (asserted equal to its defaults, so a
     config change cannot silently desynchronise the oracle)."""
@@ -121,44 +70,26 @@ def material_1d(cfg) -> Material1D:
 
 
 def growth_loop_1d(cfg, scheme: str) -> list[Day1D]:
-    """The 1D day loop (module docstring) for cfg.mesh.n_thickness rows."""
+    """The 1D day loop (module docstring; `reference.dayloop.schedule_loop_1d`) for
+    cfg.mesh.n_thickness rows at the config's constant velocity and platen height; scheme "exact"
+    (the exact 1D solution) or "discrete" (the 1D equations of the linear FE)."""
     mat = material_1d(cfg)
-    n, g = cfg.mesh.n_thickness, cfg.protocol.growth
+    g, t, comp = cfg.protocol.growth, cfg.protocol.growth.trigger, cfg.specimen.composition
     assert g.increment == "taylor"
-    comp = cfg.specimen.composition
-    v = cfg.protocol.permeation.velocity_um_per_s * 1e-3          # um/s -> mm/s
-    h, H0 = cfg.protocol.precompression.height_mm, cfg.specimen.height_mm
+    if t.kind == "tresca":
+        assert t.tresca == "difference"
+    threshold = {"tresca": getattr(t, "threshold_MPa", None),
+                 "permeation_velocity": getattr(t, "threshold_um_per_s", None)}.get(t.kind)
     rs, ru = g.rates_percent_per_day.stimulated, g.rates_percent_per_day.unstimulated
-    Jp, Jc = np.ones(n), np.ones(n)
-    out = []
-    for day in range(g.days + 1):
-        phis = (comp.gag.volume_fraction * Jp + comp.col.volume_fraction * Jc
-                + comp.other.volume_fraction)
-        rows = [oned.grown_row_spec(mat, np.cbrt(Jp[i]), np.cbrt(Jc[i]), phis[i]) for i in range(n)]
-        if scheme == "exact":
-            r = oned.solve_permeation(v, rows, h=h, H0=H0, material=mat)
-            cen = r.centroid
-            res = dict(dp=r.pressure_drop, supply_stress=r.supply_stress, tresca=cen["tresca"],
-                       lam=cen["lam"], z=cen["z"], p=cen["p"])
-        else:
-            r = solve_discrete(v, oned.make_rows(rows, mat), h, H0)
-            res = dict(dp=r["dp"], supply_stress=r["supply_stress"], tresca=r["tresca"],
-                       lam=r["lam"], z=r["z_mid"], p=r["p_mid"])
-        t = g.trigger
-        if t.kind == "tresca":
-            assert t.tresca == "difference"
-            stim = res["tresca"] > t.threshold_MPa
-        elif t.kind == "permeation_velocity":
-            # steady 1D: the Darcy flux is v in every row
-            stim = np.full(n, v * 1e3 > t.threshold_um_per_s)
-        else:
-            stim = np.zeros(n, dtype=bool)
-        out.append(Day1D(day, res["dp"], res["supply_stress"], np.asarray(res["tresca"]), stim,
-                         np.asarray(res["lam"]), np.asarray(res["z"]), np.asarray(res["p"]),
-                         Jp.copy(), Jc.copy(), phis, rows))
-        Jp = Jp * np.where(stim, 1 + rs.pg / 100 * g.dt_days, 1 + ru.pg / 100 * g.dt_days)
-        Jc = Jc * np.where(stim, 1 + rs.col / 100 * g.dt_days, 1 + ru.col / 100 * g.dt_days)
-    return out
+    every_day = [None] * (g.days + 1)
+    return schedule_loop_1d(
+        mat, n=cfg.mesh.n_thickness, days=g.days, dt=g.dt_days,
+        v_um_per_s=[cfg.protocol.permeation.velocity_um_per_s for _ in every_day],
+        h_mm=[cfg.protocol.precompression.height_mm for _ in every_day], H0=cfg.specimen.height_mm,
+        phi={"gag": comp.gag.volume_fraction, "col": comp.col.volume_fraction,
+             "other": comp.other.volume_fraction},
+        rates={"stimulated": (rs.pg, rs.col), "unstimulated": (ru.pg, ru.col)},
+        trigger=t.kind, threshold=threshold, scheme="exact" if scheme == "exact" else "discrete")
 
 
 # ============================================================================== FE helpers

@@ -40,13 +40,17 @@ def solve_discrete(v, rows, h, H0):
         Darcy          p_top - p_bot = v lam_e dZ / k(lam_e)
         equilibrium    T_zz(lam_e) - (p_bot + p_top)/2 = C        (Galerkin, uniform C)
         platen         sum_e lam_e dZ = h
-    C by a downward scan from max_i T_zz,i(h/H0) to the first sign change (the physical branch)."""
+    Returns dict(C, dp, lam, p_mid, z_mid, tresca, supply_stress). C is found by a downward scan
+    from C_hi = max_i T_zz,i(h/H0) (there every lam_e >= h/H0, height >= h) to the first sign
+    change of height - h: that is the largest root, the physical branch (at much lower C the
+    drain element can absorb any pressure and a spurious second root exists)."""
     rows = oned.make_rows(rows)
     dZ = H0 / len(rows)
 
     def march(C):
         p, lam, pm = 0.0, [], []
         for r in rows:
+            # T_zz(lam) - C - p - v lam dZ / (2 k(lam)) is increasing in lam (lam/k(lam) decreases)
             f = lambda x: r.Tzz(x) - C - p - 0.5 * v * x * dZ / r.k(x)   # noqa: E731
             x = brentq(f, r.lam_min * (1 + 1e-12), 5.0, xtol=1e-15, rtol=1e-15)
             dp = v * x * dZ / r.k(x)
@@ -144,6 +148,8 @@ class Day1D:
     p: np.ndarray
     Jp: np.ndarray            # cumulative growth ratios after `day` increments
     Jc: np.ndarray
+    phis: np.ndarray | None = None   # (n,) solid volume per reference volume
+    rows: list | None = None         # the day's row specs (oned.grown_row_spec)
 
 
 def _rate(value, t: int) -> float:
@@ -188,7 +194,7 @@ def schedule_loop_1d(mat: Material1D, *, n: int, days: int, dt: float, v_um_per_
             stim = np.zeros(n, dtype=bool)
         out.append(Day1D(day, v * 1e3, h, res["dp"], res["supply_stress"], np.asarray(res["tresca"]),
                          stim, np.asarray(res["lam"]), np.asarray(res["z"]), np.asarray(res["p"]),
-                         Jp.copy(), Jc.copy()))
+                         Jp.copy(), Jc.copy(), phis, rows))
         if day == days:
             break
         f = 1.0 if decay_days is None else np.exp(-day * dt / decay_days)
