@@ -99,13 +99,15 @@ def run_version(where: Path, study: Path, case: int, repeats: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", type=Path, required=True,
+    ap.add_argument("--before", type=Path, default=None,
                     help="a checkout of the code before, e.g. `git worktree add ../before <rev>`")
     ap.add_argument("--study", type=Path, default=Path("configs/study_power_shear.yaml"))
     ap.add_argument("--case", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if not args.worker and args.before is None:
+        ap.error("--before DIR is required (a checkout of the code before)")
     if args.worker:
         print(json.dumps(worker(str(args.study), args.case, args.repeats)))
         return
