@@ -45,3 +45,13 @@ def test_qualitative_findings(paper_root):
     assert m["DS_gag_per_wwi"] > 0                             # more GAG in the drain slice
     daily = pd.read_csv(root / "shear" / "tables" / "daily.csv")
     assert (daily["pressure_drop_MPa"].diff().dropna() > 0).all()   # rising pressure drop
+
+
+def test_round_off_zero_is_printed_as_zero():
+    """The homogeneous specimen's edge lift is zero by symmetry; its round-off (1e-14 um, either
+    sign from run to run) prints as 0 so the REPORT table does not change with the last bits, and a
+    real lift still prints its value."""
+    from cgfem.report import _fmt
+
+    assert _fmt(-1.288e-14, key="lift_perm") == _fmt(1.1e-15, key="lift_perm") == "0 (below 1e-09: round-off)"
+    assert _fmt(2.5e-3, key="lift_perm") == "0.0025" and _fmt(45.9, key="lift_shear") == "45.9"
