@@ -17,10 +17,10 @@ base: paper_permeation.yaml
 set:
   # The axisymmetric fast path at the paper's resolution (12 layers x 26 radial elements, from the base):
   # exact for the confined steps, its free release averages the fibre families over the azimuth
-  # (docs/guide-run.md, "Two discretisations"); about 7-10 s per 12-day case with three postgrowth days.
+  # (docs/guide-run.md, "Two discretisations"); about 0.3 s per 12-day case with three postgrowth days (one thread).
   mesh.kind: axisymmetric
   postgrowth.days: [0, 6, 12]          # day-0 controls, and the paper's two growth durations (Sec. 2.6)
-  output.vtu: false                    # a study keeps tables only (every case still has checkpoints)
+  output.vtu: false                    # a study case keeps its tables (checkpoints only with --keep-cases)
   output.figures: false
 
 design: monte_carlo

@@ -8,13 +8,28 @@
 # Saltelli's design: N = 256 base samples of a scrambled Sobol' sequence (seeded by seed) give
 # N (2k + 2) = 256 x 26 = 6656 cases for the k = 12 keys. The keys are sampled independently, which the
 # indices assume (a correlation between keys would be assigned to whichever key carries it).
+#
+# Two choices differ from the power study, both so that the estimator has complete base samples (a
+# base sample with one case that did not finish is left out with all its 26 rows):
+# * protocol.contact_check: false. At 14 % precompression about 40 % of this tissue's disks have a
+#   tensile supply-platen stress on day 0 (the verdict contact_lost in configs/study_power_shear.yaml);
+#   with the check on, almost every base sample would have such a case and no index could be
+#   computed. The indices here are of the bonded model (the disk held at both platens, as the paper
+#   models it), and the outcome day0.daily.supply_stress_zz_MPa (> 0: the disk would lift off) says
+#   which properties make a disk lose contact.
+# * postgrowth on day 12 only (the day the indices are read for; the day-0 tests' outcomes depend on
+#   the composition keys alone): 6656 cases in about 15 min on 2 workers.
+# refine_on_capacity reruns a disk whose mesh cannot carry the velocity at a finer mesh, as in the
+# power studies, so only disks without a steady state (mesh-converged) are holes.
 name: study_sensitivity_shear
-description: 12-day shear trigger, postgrowth on days 0, 6 and 12, Sobol' indices of calf PFG specimen variability
+description: 12-day shear trigger, postgrowth on day 12, Sobol' indices of calf PFG specimen variability (bonded model)
 base: paper_shear.yaml
+refine_on_capacity: true
 
-set:                                   # as in configs/study_power_shear.yaml
+set:                                   # as in configs/study_power_shear.yaml, but for the two choices above
   mesh.kind: axisymmetric
-  postgrowth.days: [0, 6, 12]
+  postgrowth.days: [12]
+  protocol.contact_check: false
   output.vtu: false
   output.figures: false
 

@@ -155,16 +155,18 @@ def test_saltelli_bad_input_is_one_line_and_nothing_written(tmp_path):
 
 
 def test_shipped_sensitivity_study_is_the_shear_tissue():
-    """The same base, overrides and 12 marginals as the shipped shear Monte Carlo, design saltelli,
-    N = 256 (6656 cases; validated here with a 2-sample pilot, the full study is a benchmark)."""
+    """The same base and 12 marginals as the shipped shear Monte Carlo, its overrides but for the
+    two documented choices (the bonded model, postgrowth on day 12 only), design saltelli, N = 256
+    (6656 cases; validated here with a 2-sample pilot, the full study is a benchmark)."""
     data = yaml.safe_load((CONFIGS / "study_sensitivity_shear.yaml").read_text())
     mc = yaml.safe_load((CONFIGS / "study_power_shear.yaml").read_text())
-    assert (data["design"], data["samples"]) == ("saltelli", 256)
-    assert data["base"] == mc["base"] and data["set"] == mc["set"] and data["vary"] == mc["vary"]
+    assert (data["design"], data["samples"]) == ("saltelli", 256) and data["refine_on_capacity"]
+    assert data["base"] == mc["base"] and data["vary"] == mc["vary"]
+    assert data["set"] == {**mc["set"], "postgrowth.days": [12], "protocol.contact_check": False}
     k = sum("distribution" in e for e in data["vary"])
     assert k == 12 and data["samples"] * rows_per_base_sample(k) == 6656
     st = load_study(CONFIGS / "study_sensitivity_shear.yaml", samples=2)
-    assert len(st.cases) == 2 * 26 and st.cases[0].cfg.postgrowth.days == (0, 6, 12)
+    assert len(st.cases) == 2 * 26 and st.cases[0].cfg.postgrowth.days == (12,)
 
 
 # ------------------------------------------------------------------------------------------- the indices
