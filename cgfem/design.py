@@ -36,6 +36,7 @@ class Trial:
 
 def _trial_config(cfg, updates: dict):
     from cgfem.config import load_config_dict
+    from cgfem.config.keys import set_value
 
     d = cfg.model_dump()
     d["postgrowth"]["days"] = []
@@ -43,20 +44,22 @@ def _trial_config(cfg, updates: dict):
     d["output"]["vtu"] = False
     d["output"]["figures"] = False
     for dotted, value in updates.items():
-        node = d
-        keys = dotted.split(".")
-        for k in keys[:-1]:
-            node = node[k]
-        node[keys[-1]] = value
+        set_value(d, dotted, value)
     return load_config_dict(d)
 
 
-def _run_trial(cfg, updates: dict, iteration: int, value: float, feasible_fn) -> Trial:
+def _run_trial(cfg, updates: dict, iteration: int, value: float, feasible_fn,
+               refine: bool = False) -> Trial:
+    """One trial in memory. `refine`: a trial stopped by a mesh verdict (the mesh cannot carry the
+    velocity, the disk can) runs again at the resolution the verdict names
+    (`cgfem.study.refine.evaluate_refined`, a study's refine_on_capacity), so that a disk is not
+    judged infeasible because of its mesh."""
     from cgfem.evaluation import evaluate
+    from cgfem.study.refine import evaluate_refined
 
     tcfg = _trial_config(cfg, updates)
     t0 = time.perf_counter()
-    r = evaluate(tcfg, postgrowth=False)
+    r, tcfg = evaluate_refined(tcfg, lambda c: evaluate(c, postgrowth=False), refine)
     ran = r.error is None
     reason = "" if ran else str(r.error)
     daily = r.tables["daily"]
@@ -68,17 +71,18 @@ def _run_trial(cfg, updates: dict, iteration: int, value: float, feasible_fn) ->
 
 
 def bisect(cfg, out_dir: Path | None, key: str, lo: float, hi: float, tol: float, feasible_fn,
-           to_value, max_iter: int = 30, report=None, side=None) -> list[Trial]:
+           to_value, max_iter: int = 30, report=None, side=None, refine: bool = False) -> list[Trial]:
     """Bisection on a scalar x in [lo, hi] for the switch of a monotone predicate.
 
     `to_value(x)` maps the search variable to the config value of `key`; `side(trial)` is the
     predicate the bisection branches on (default: the trial's feasibility). `out_dir` is not
-    written (trials run in memory); it is kept in the signature for callers."""
+    written (trials run in memory); it is kept in the signature for callers. `refine`: see
+    `_run_trial`."""
     trials: list[Trial] = []
     side = side or (lambda t: t.feasible)
 
     def run(x):
-        t = _run_trial(cfg, {key: to_value(x)}, len(trials), x, feasible_fn)
+        t = _run_trial(cfg, {key: to_value(x)}, len(trials), x, feasible_fn, refine)
         trials.append(t)
         if report:
             report(t)
@@ -123,7 +127,7 @@ def _steady_and_contact(ran, daily, cfg):
 
 
 def min_precompression(cfg, out_dir: Path | None, strain_hi: float = 0.3, tol: float = 0.0025,
-                       report=None) -> tuple[float | None, list[Trial]]:
+                       report=None, refine: bool = False) -> tuple[float | None, list[Trial]]:
     """Smallest precompression strain (fraction of specimen.height_mm) with contact on every day."""
     H0 = cfg.specimen.height_mm
     n = cfg.protocol.growth.days + 1
@@ -132,19 +136,20 @@ def min_precompression(cfg, out_dir: Path | None, strain_hi: float = 0.3, tol: f
     # contact threshold; the answer is the smallest trial that is feasible outright
     enough = lambda t: t.feasible or t.days_completed < n          # noqa: E731
     trials = bisect(cfg, out_dir, "protocol.precompression.height_mm", 0.0, strain_hi, tol,
-                    _supply_in_compression, lambda s: H0 * (1.0 - s), report=report, side=enough)
+                    _supply_in_compression, lambda s: H0 * (1.0 - s), report=report, side=enough,
+                    refine=refine)
     feas = [t.value for t in trials if t.feasible]
     return (min(feas) if feas else None), trials
 
 
 def max_velocity(cfg, out_dir: Path | None, v_hi_um_per_s: float = 2.0, tol: float = 0.005,
-                 report=None, contact: bool = False) -> tuple[float | None, list[Trial]]:
+                 report=None, contact: bool = False, refine: bool = False) -> tuple[float | None, list[Trial]]:
     """Largest permeation velocity (um/s) with a steady state on every growth day (`contact`: and
     the supply face in compression on every day: a larger flux pulls the supply side of the disk
     off the platen)."""
     trials = bisect(cfg, out_dir, "protocol.permeation.velocity_um_per_s", 0.0, v_hi_um_per_s,
                     tol, _steady_and_contact if contact else _steady_every_day, lambda v: v,
-                    report=report)
+                    report=report, refine=refine)
     feas = [t.value for t in trials if t.feasible]
     return (max(feas) if feas else None), trials
 

@@ -71,9 +71,10 @@ def check_coverage(coverage) -> float:
     return float(coverage)
 
 
-def case_threshold(kind: str, config_yaml: str, upper: float, tol: float) -> dict:
+def case_threshold(kind: str, config_yaml: str, upper: float, tol: float, refine: bool = False) -> dict:
     """One case's threshold (a worker task): {threshold (None when none in [0, upper]), trials,
-    reason, wall_s}. Never raises for a numerical or input problem of the case."""
+    reason, wall_s}. Never raises for a numerical or input problem of the case. `refine`: the
+    study's refine_on_capacity (a trial stopped by a mesh verdict reruns at the finer mesh)."""
     import yaml
 
     from cgfem import design
@@ -83,9 +84,10 @@ def case_threshold(kind: str, config_yaml: str, upper: float, tol: float) -> dic
     try:
         cfg = load_config_dict(yaml.safe_load(config_yaml))
         if kind == "min-precompression":
-            best, trials = design.min_precompression(cfg, None, strain_hi=upper, tol=tol)
+            best, trials = design.min_precompression(cfg, None, strain_hi=upper, tol=tol, refine=refine)
         else:
-            best, trials = design.max_velocity(cfg, None, v_hi_um_per_s=upper, tol=tol, contact=True)
+            best, trials = design.max_velocity(cfg, None, v_hi_um_per_s=upper, tol=tol, contact=True,
+                                               refine=refine)
     except Exception as exc:  # a bug in one case must not stop the search: its reason says it
         return {"threshold": None, "trials": 0, "reason": f"{type(exc).__name__}: {' '.join(str(exc).split())}",
                 "wall_s": round(time.perf_counter() - t0, 3)}
@@ -142,6 +144,7 @@ def run_coverage(study, kind: str, coverage: float, upper: float, tol: float, wo
         if scheduler is not None and warm:
             client.submit(warm_up, study.base_data, pure=False).result()
         futures = {client.submit(case_threshold, kind, dump_config(c.cfg), upper, tol,
+                                 study.spec.refine_on_capacity,
                                  key=f"cgfem-design-{study.spec.name}-{c.name}", pure=False): c
                    for c in study.cases}
         col = KINDS[kind][0]

@@ -65,3 +65,19 @@ def test_design_fast_flag_runs_axisymmetric(tmp_path):
                                    "--tol", "0.2", "--max-velocity", "1.5", "--fast"])
     assert res.exit_code == 0, res.output
     assert "kind: axisymmetric" in (out / "config.resolved.yaml").read_text()
+
+
+def test_a_trial_stopped_by_a_mesh_verdict_is_rerun_when_refining():
+    """k0 = 1e-15 m^2/(Pa s) at 0.5 um/s on day 0: 12 layers cannot carry the flux, the disk can
+    (the verdict `mesh`, tests/test_confined.py). A design trial judges the disk, not its mesh,
+    when the study refines on capacity (`refine`): it reruns at the named n_thickness."""
+    from cgfem.design import _run_trial, _steady_every_day
+
+    cfg = small_config({"material": {"permeability": {"k0_m2_per_Pa_s": 1.0e-15}},
+                        "protocol": {"growth": {"days": 0}}, "postgrowth": {"days": []},
+                        "output": {"vtu": False, "figures": False}},
+                       kind="axisymmetric", n_thickness=12, n_radial=3)
+    plain = _run_trial(cfg, {}, 0, 0.5, _steady_every_day)
+    assert not plain.feasible and "mesh:" in plain.reason and "n_thickness = 24" in plain.reason
+    fine = _run_trial(cfg, {}, 0, 0.5, _steady_every_day, refine=True)
+    assert fine.feasible and fine.reason == "" and fine.days_completed == 1
