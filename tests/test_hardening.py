@@ -406,11 +406,13 @@ def test_a_second_process_on_the_same_run_folder_is_refused(tmp_path, fake_runne
 
 
 def test_two_real_cgfem_processes(tmp_path):
-    """Two real `cgfem run` processes on one folder: the one that comes second gets exit 2."""
+    """Two real `cgfem run` processes on one folder: the one that comes second gets exit 2. The
+    first runs 400 growth days (about 0.1 s each on the smoke mesh) so that it still holds the
+    folder when the second has started (a 12-day run can end first); it is stopped at the end."""
     out = tmp_path / "both"
     env = {**os.environ, "CGFEM_MEMORY_AVAILABLE": "64GiB"}
     first = subprocess.Popen([PY, "-m", "cgfem_cli.main", "run", str(SMOKE), "--out", str(out), "-q",
-                              "--set", "protocol.growth.days=12", "--set", "postgrowth.days=[]"],
+                              "--set", "protocol.growth.days=400", "--set", "postgrowth.days=[]"],
                              cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.time() + 300
