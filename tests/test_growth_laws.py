@@ -15,14 +15,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cgfem.io.tables import read_csv_rows
-from cgfem.protocol.checkpoints import checkpoint_path, load_checkpoint
-from cgfem.protocol.runner import run_experiment
 from cgfem.protocol.specimen import build_specimen
 from reference import dayloop
 from support import small_config
-from test_schedules import _strip
-from test_verification_growth import limited_threads, material_1d
+from test_schedules import _run, _states, _strip
+from test_verification_growth import material_1d
 
 TABLES = ("daily", "profiles", "cc", "slices", "release")
 
@@ -39,19 +36,6 @@ def _cfg(kind, days, trigger="permeation_velocity", post=(), growth=None, col=No
         over["material"] = {"col": col}
     return small_config(over, n_thickness=6, n_radial=n_radial or (3 if kind == "axisymmetric" else 2),
                         kind=kind)
-
-
-def _run(cfg, path, **kw):
-    with limited_threads(1):
-        run_experiment(cfg, path, quiet=True, postgrowth=bool(cfg.postgrowth.days), **kw)
-    return {t: read_csv_rows(path / "tables" / f"{t}.csv") for t in TABLES
-            if (path / "tables" / f"{t}.csv").exists()}
-
-
-def _states(cfg, path):
-    sp = build_specimen(cfg)
-    return [load_checkpoint(checkpoint_path(path, d), sp.model.nel, sp.model.ndof)
-            for d in range(cfg.protocol.growth.days + 1)]
 
 
 # =============================================================================== feedback

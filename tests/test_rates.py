@@ -33,14 +33,11 @@ from cgfem.config import load_config_dict
 from cgfem.errors import ConfigError, InputError
 from cgfem.growth.laws import element_rates
 from cgfem.growth.params import growth_params_from_config
-from cgfem.io.tables import read_csv_rows
-from cgfem.protocol.checkpoints import checkpoint_path, load_checkpoint
-from cgfem.protocol.runner import DAILY_COLUMNS, RATE_COLUMNS, run_experiment
-from cgfem.protocol.specimen import build_specimen
-from reference import dayloop
+from cgfem.protocol.checkpoints import checkpoint_path
+from cgfem.protocol.runner import DAILY_COLUMNS, RATE_COLUMNS
 from support import small_config
-from test_schedules import _check_discrete, _strip
-from test_verification_growth import limited_threads, material_1d
+from test_schedules import _check_discrete, _run, _states, _strip
+from test_verification_growth import config_loop_1d as _loop
 
 RATES = "protocol.growth.rates_percent_per_day"
 RATE_KEYS = [f"{RATES}.{s}.{c}" for s in ("unstimulated", "stimulated") for c in ("pg", "col")]
@@ -56,37 +53,6 @@ def _cfg(kind, days, trigger="tresca", post=(), rates=None, n_radial=None, **gro
             "output": {"vtu": False, "figures": False}}
     nr = n_radial or (3 if kind == "axisymmetric" else 2)
     return small_config(over, n_thickness=6, n_radial=nr, kind=kind)
-
-
-def _run(cfg, path, **kw):
-    with limited_threads(1):
-        run_experiment(cfg, path, quiet=True, postgrowth=bool(cfg.postgrowth.days), **kw)
-    return {t: read_csv_rows(path / "tables" / f"{t}.csv") for t in TABLES
-            if (path / "tables" / f"{t}.csv").exists()}
-
-
-def _states(cfg, path):
-    sp = build_specimen(cfg)
-    return [load_checkpoint(checkpoint_path(path, d), sp.model.nel, sp.model.ndof)
-            for d in range(cfg.protocol.growth.days + 1)]
-
-
-def _loop(cfg, scheme="discrete"):
-    """The independent 1D day loop with the config's (per-increment) rates and time law."""
-    g, comp = cfg.protocol.growth, cfg.specimen.composition
-    n_days = g.days
-    per = lambda v: list(v) if isinstance(v, tuple) else [v] * (n_days + 1)   # noqa: E731
-    r = g.rates_percent_per_day
-    return dayloop.schedule_loop_1d(
-        material_1d(cfg), n=cfg.mesh.n_thickness, days=n_days, dt=g.dt_days,
-        v_um_per_s=per(cfg.protocol.permeation.velocity_um_per_s),
-        h_mm=per(cfg.protocol.precompression.height_mm), H0=cfg.specimen.height_mm,
-        phi={"gag": comp.gag.volume_fraction, "col": comp.col.volume_fraction,
-             "other": comp.other.volume_fraction},
-        rates={"stimulated": (r.stimulated.pg, r.stimulated.col),
-               "unstimulated": (r.unstimulated.pg, r.unstimulated.col)},
-        trigger=g.trigger.kind, threshold=g.trigger.threshold, scheme=scheme,
-        decay_days=g.decay_days)
 
 
 def _rate_columns(daily):

@@ -19,9 +19,9 @@ from cgfem.io.tables import read_csv_rows
 from cgfem.protocol.checkpoints import checkpoint_path, load_checkpoint
 from cgfem.protocol.runner import run_experiment
 from cgfem.protocol.specimen import build_specimen
-from reference import dayloop
 from support import small_config
-from test_verification_growth import limited_threads, material_1d
+from test_verification_growth import config_loop_1d as _loop
+from test_verification_growth import limited_threads
 
 SHEAR = {"pg": 3.35, "col": 0.59}
 TABLES = ("daily", "profiles", "cc", "slices", "release")
@@ -38,11 +38,19 @@ def _cfg(kind, days, velocity, height=0.25, trigger="tresca", n_radial=None, pos
     return small_config(over, n_thickness=6, n_radial=nr, kind=kind)
 
 
-def _run(cfg, path):
+def _run(cfg, path, **kw):
+    """Run cfg into path on one thread; its tables as rows."""
     with limited_threads(1):
-        run_experiment(cfg, path, quiet=True, postgrowth=bool(cfg.postgrowth.days))
+        run_experiment(cfg, path, quiet=True, postgrowth=bool(cfg.postgrowth.days), **kw)
     return {t: read_csv_rows(path / "tables" / f"{t}.csv") for t in TABLES
             if (path / "tables" / f"{t}.csv").exists()}
+
+
+def _states(cfg, path):
+    """The checkpoint of every day of the run in path."""
+    sp = build_specimen(cfg)
+    return [load_checkpoint(checkpoint_path(path, d), sp.model.nel, sp.model.ndof)
+            for d in range(cfg.protocol.growth.days + 1)]
 
 
 def _strip(rows):
@@ -71,22 +79,6 @@ def test_constant_list_equals_scalar_exactly(kind, tmp_path):
 
 
 # ======================================================= the independent 1D loop with schedules
-def _loop(cfg, scheme):
-    g, comp = cfg.protocol.growth, cfg.specimen.composition
-    n_days = g.days
-    per = lambda v: list(v) if isinstance(v, tuple) else [v] * (n_days + 1)   # noqa: E731
-    r = g.rates_percent_per_day
-    return dayloop.schedule_loop_1d(
-        material_1d(cfg), n=cfg.mesh.n_thickness, days=n_days, dt=g.dt_days,
-        v_um_per_s=per(cfg.protocol.permeation.velocity_um_per_s),
-        h_mm=per(cfg.protocol.precompression.height_mm), H0=cfg.specimen.height_mm,
-        phi={"gag": comp.gag.volume_fraction, "col": comp.col.volume_fraction,
-             "other": comp.other.volume_fraction},
-        rates={"stimulated": (r.stimulated.pg, r.stimulated.col),
-               "unstimulated": (r.unstimulated.pg, r.unstimulated.col)},
-        trigger=g.trigger.kind, threshold=g.trigger.threshold, scheme=scheme)
-
-
 def _profiles(tables):
     prof = {}
     for r in tables["profiles"]:

@@ -69,27 +69,34 @@ def material_1d(cfg) -> Material1D:
     return m
 
 
-def growth_loop_1d(cfg, scheme: str) -> list[Day1D]:
-    """The 1D day loop (module docstring; `reference.dayloop.schedule_loop_1d`) for
-    cfg.mesh.n_thickness rows at the config's constant velocity and platen height; scheme "exact"
-    (the exact 1D solution) or "discrete" (the 1D equations of the linear FE)."""
-    mat = material_1d(cfg)
-    g, t, comp = cfg.protocol.growth, cfg.protocol.growth.trigger, cfg.specimen.composition
-    assert g.increment == "taylor"
-    if t.kind == "tresca":
-        assert t.tresca == "difference"
-    threshold = {"tresca": getattr(t, "threshold_MPa", None),
-                 "permeation_velocity": getattr(t, "threshold_um_per_s", None)}.get(t.kind)
-    rs, ru = g.rates_percent_per_day.stimulated, g.rates_percent_per_day.unstimulated
-    every_day = [None] * (g.days + 1)
+def config_loop_1d(cfg, scheme: str = "discrete") -> list[Day1D]:
+    """The independent 1D day loop (`reference.dayloop.schedule_loop_1d`) of a config: its rows
+    (cfg.mesh.n_thickness), per-day velocity and platen height (a number or one value per day),
+    per-increment rates and time law; scheme "discrete" (the 1D equations of the linear FE) or
+    "exact" (the exact 1D solution)."""
+    g, comp = cfg.protocol.growth, cfg.specimen.composition
+    per = lambda v: list(v) if isinstance(v, tuple) else [v] * (g.days + 1)   # noqa: E731
+    r = g.rates_percent_per_day
     return schedule_loop_1d(
-        mat, n=cfg.mesh.n_thickness, days=g.days, dt=g.dt_days,
-        v_um_per_s=[cfg.protocol.permeation.velocity_um_per_s for _ in every_day],
-        h_mm=[cfg.protocol.precompression.height_mm for _ in every_day], H0=cfg.specimen.height_mm,
+        material_1d(cfg), n=cfg.mesh.n_thickness, days=g.days, dt=g.dt_days,
+        v_um_per_s=per(cfg.protocol.permeation.velocity_um_per_s),
+        h_mm=per(cfg.protocol.precompression.height_mm), H0=cfg.specimen.height_mm,
         phi={"gag": comp.gag.volume_fraction, "col": comp.col.volume_fraction,
              "other": comp.other.volume_fraction},
-        rates={"stimulated": (rs.pg, rs.col), "unstimulated": (ru.pg, ru.col)},
-        trigger=t.kind, threshold=threshold, scheme="exact" if scheme == "exact" else "discrete")
+        rates={"stimulated": (r.stimulated.pg, r.stimulated.col),
+               "unstimulated": (r.unstimulated.pg, r.unstimulated.col)},
+        trigger=g.trigger.kind, threshold=g.trigger.threshold, scheme=scheme,
+        decay_days=g.decay_days)
+
+
+def growth_loop_1d(cfg, scheme: str) -> list[Day1D]:
+    """The 1D day loop (module docstring) of a constant-protocol config with the Taylor increment
+    and, for the shear trigger, the Tresca difference; scheme "exact" or "discrete"."""
+    g = cfg.protocol.growth
+    assert g.increment == "taylor"
+    if g.trigger.kind == "tresca":
+        assert g.trigger.tresca == "difference"
+    return config_loop_1d(cfg, "exact" if scheme == "exact" else "discrete")
 
 
 # ============================================================================== FE helpers
