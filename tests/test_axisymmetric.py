@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from reference import oned
 from reference.material_1d import Material1D
-from support import small_config
+from support import limited_threads, small_config
 
 from cgfem.io.tables import read_csv_rows
 from cgfem.protocol.permeation import drained_equilibrium, permeate_steady, supply_pressure
@@ -27,14 +27,8 @@ R0 = 1.6
 @pytest.fixture(autouse=True, scope="module")
 def _one_thread():
     """Small meshes: threads only add synchronisation cost on a busy 2-core machine."""
-    import numba
-    from threadpoolctl import threadpool_limits
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    with threadpool_limits(1):
+    with limited_threads(1):
         yield
-    numba.set_num_threads(n)
 
 
 def axi_config(overrides=None, **mesh):

@@ -24,7 +24,7 @@ import pandas as pd
 import pytest
 from reference import oned
 from reference.material_1d import Material1D
-from support import small_config
+from support import limited_threads, small_config
 
 import cgfem
 from cgfem.errors import ConfigError, MeshLimitError
@@ -46,14 +46,8 @@ SKIP = {"wall_s", "newton_iterations"}      # solver effort and machine time, no
 
 @pytest.fixture(autouse=True, scope="module")
 def _one_thread():
-    import numba
-    from threadpoolctl import threadpool_limits
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    with threadpool_limits(1):
+    with limited_threads(1):
         yield
-    numba.set_num_threads(n)
 
 
 @contextmanager

@@ -20,21 +20,15 @@ from cgfem.protocol import permeation as pm
 from cgfem.protocol.predictor import Column
 from cgfem.protocol.specimen import build_specimen, day0_growth_state
 
-from support import small_config
+from support import limited_threads, small_config
 
 V = 5e-4
 
 
 @pytest.fixture(autouse=True, scope="module")
 def _one_thread():
-    import numba
-    from threadpoolctl import threadpool_limits
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    with threadpool_limits(1):
+    with limited_threads(1):
         yield
-    numba.set_num_threads(n)
 
 
 def _random_state(sp, rng, amp=0.02):

@@ -19,9 +19,8 @@ from cgfem.io.tables import read_csv_rows
 from cgfem.protocol.checkpoints import checkpoint_path, load_checkpoint
 from cgfem.protocol.runner import run_experiment
 from cgfem.protocol.specimen import build_specimen
-from support import small_config
+from support import limited_threads, small_config
 from test_verification_growth import config_loop_1d as _loop
-from test_verification_growth import limited_threads
 
 SHEAR = {"pg": 3.35, "col": 0.59}
 TABLES = ("daily", "profiles", "cc", "slices", "release")

@@ -31,14 +31,11 @@ from __future__ import annotations
 
 import csv
 import shutil
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
 
 from cgfem.errors import InputError
 from cgfem.growth.params import growth_params_from_config
@@ -48,7 +45,7 @@ from cgfem.protocol.runner import checkpoint_path, load_checkpoint, run_experime
 from reference import oned
 from reference.dayloop import Day1D, schedule_loop_1d
 from reference.material_1d import Material1D
-from support import small_config
+from support import limited_threads, small_config
 
 SHEAR = {"pg": 3.35, "col": 0.59}     # Table 1 stimulated rates of the shear trigger (config input)
 
@@ -114,26 +111,6 @@ class FERun:
     profiles: dict            # day -> list of rows, layer 1 (drain) first
     checkpoints: dict         # day -> DayState
     mesh: object
-
-
-@contextmanager
-def limited_threads(n: int | None):
-    """Run with n numba and BLAS/MKL (PARDISO) threads; None leaves the defaults. These meshes are
-    tiny (18-96 elements): on a loaded 2-core machine the threaded kernels and PARDISO spend most
-    of their time waiting for threads (measured per 3-day 6-layer run: 5.5 s with the defaults,
-    0.8 s with one thread), so most runs here use one thread; the permeation runs keep the
-    defaults so that the parallel code paths are exercised as well. Results do not depend on
-    the thread count (per-element prange outputs; direct sparse solves)."""
-    if n is None:
-        yield
-        return
-    old = numba.get_num_threads()
-    numba.set_num_threads(min(n, old))
-    try:
-        with threadpool_limits(n):
-            yield
-    finally:
-        numba.set_num_threads(old)
 
 
 def run_experiment_t(cfg, run_dir, threads=1, **kw):
