@@ -109,17 +109,21 @@ def random_information(seed, K=5, M=3, p=3, zero_day0=True):
 
 
 # ------------------------------------------------------------------------------ the model plan (one run)
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("plan")
-    path = tmp / "tiny.yaml"
-    path.write_text(yaml.safe_dump(TINY, sort_keys=False))
+def _plan_run(tmp, data: dict) -> dict:
+    """`cgfem plan` of the plan `data` on one worker into tmp/out."""
+    path = tmp / "plan.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp / "out"
     res = CliRunner().invoke(cli, ["plan", str(path), "--out", str(out), "--workers", "1"])
     assert res.exit_code == 0, res.output
     doc = json.loads((out / "plan.json").read_text())
     return {"out": out, "output": res.output, "doc": doc, "csv": pd.read_csv(out / "plan.csv"),
             "plan": load_plan(path)}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    return _plan_run(tmp_path_factory.mktemp("plan"), TINY)
 
 
 def _jac(doc):
@@ -175,13 +179,7 @@ TINY_DECAY = {**TINY, "name": "tiny_decay_plan",
 
 @pytest.fixture(scope="module")
 def decay_run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("plan_decay")
-    path = tmp / "decay.yaml"
-    path.write_text(yaml.safe_dump(TINY_DECAY, sort_keys=False))
-    out = tmp / "out"
-    res = CliRunner().invoke(cli, ["plan", str(path), "--out", str(out), "--workers", "1"])
-    assert res.exit_code == 0, res.output
-    return {"doc": json.loads((out / "plan.json").read_text()), "plan": load_plan(path)}
+    return _plan_run(tmp_path_factory.mktemp("plan_decay"), TINY_DECAY)
 
 
 def test_time_decay_jacobians_equal_the_closed_form(decay_run):
